@@ -1,0 +1,41 @@
+"""Air density: the ICAO/ISA standard troposphere, or a fixed value.
+
+Altitudes are geometric heights above mean sea level in metres; the model is valid in the
+troposphere (below 11 km), which is all a tethered aerostat reaches.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .params import AtmosphereParams
+
+SEA_LEVEL_TEMPERATURE_K = 288.15
+SEA_LEVEL_PRESSURE_PA = 101_325.0
+LAPSE_RATE_K_PER_M = 0.0065
+GAS_CONSTANT_AIR = 287.052_87  # J/(kg K)
+ISA_GRAVITY = 9.806_65  # m/s^2, the standard's own constant (not the simulation's g)
+TROPOPAUSE_M = 11_000.0
+
+_EXPONENT = ISA_GRAVITY / (GAS_CONSTANT_AIR * LAPSE_RATE_K_PER_M)
+
+
+def isa_density(altitude_m: ArrayLike) -> NDArray[np.float64]:
+    """ISA troposphere density (kg/m^3) at ``altitude_m`` above mean sea level.
+
+    Altitudes are clipped to [-1000 m, 11000 m], the troposphere's range (the simulator reports
+    positions outside that range elsewhere; density never becomes NaN here).
+    """
+    h = np.clip(np.asarray(altitude_m, dtype=float), -1000.0, TROPOPAUSE_M)
+    temperature = SEA_LEVEL_TEMPERATURE_K - LAPSE_RATE_K_PER_M * h
+    pressure = SEA_LEVEL_PRESSURE_PA * (temperature / SEA_LEVEL_TEMPERATURE_K) ** _EXPONENT
+    return pressure / (GAS_CONSTANT_AIR * temperature)
+
+
+def air_density(atmosphere: AtmosphereParams, height_above_anchor_m: ArrayLike) -> NDArray[np.float64]:
+    """Air density (kg/m^3) at points ``height_above_anchor_m`` above the tether anchor."""
+    heights = np.asarray(height_above_anchor_m, dtype=float)
+    if atmosphere.model == "fixed":
+        return np.full_like(heights, atmosphere.density)
+    return isa_density(atmosphere.anchor_altitude + heights)

@@ -1,0 +1,486 @@
+"""The parameter tree: one typed structure, loaded from a ``ros__parameters`` YAML file.
+
+Every number the physics uses lives in ``config/*.yaml`` (the ROS 2 parameter-file format, so the
+nodes read the very same file with ``--params-file``). This module only knows the *shape* of the
+tree: each section is a frozen dataclass whose fields carry their unit, meaning and allowed range
+in ``field(metadata=...)``. No field has a default value here: the values come from the YAML file,
+so there is exactly one place where a default is written down.
+
+Loading validates everything: an unknown key, a missing key, a wrong type or a value outside its
+allowed range raises :class:`ParameterError` with a message that names the dotted key and the range.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import os
+import re
+import sys
+import typing
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+__all__ = [
+    "ParameterError",
+    "Params",
+    "default_config_path",
+    "load_params",
+    "with_overrides",
+    "parse_override",
+    "flatten",
+    "parameter_specs",
+]
+
+
+class _Yaml12Loader(yaml.SafeLoader):
+    """PyYAML's safe loader with YAML 1.2 floats (``16.3e9``), as ROS 2's yaml-cpp reads them."""
+
+
+_Yaml12Loader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(
+        r"""^(?:[-+]?(?:[0-9][0-9_]*)\.[0-9_]*(?:[eE][-+]?[0-9]+)?
+        |[-+]?(?:[0-9][0-9_]*)(?:[eE][-+]?[0-9]+)
+        |\.[0-9_]+(?:[eE][-+]?[0-9]+)?
+        |[-+]?\.(?:inf|Inf|INF)
+        |\.(?:nan|NaN|NAN))$""",
+        re.X,
+    ),
+    list("-+0123456789."),
+)
+
+
+def yaml_load(text: str) -> Any:
+    """Parse YAML text the way ROS 2 parameter files are parsed (YAML 1.2 numbers)."""
+    return yaml.load(text, Loader=_Yaml12Loader)  # noqa: S506 - a SafeLoader subclass
+
+
+class ParameterError(ValueError):
+    """A parameter file or override is invalid; the message names the key and the allowed range."""
+
+
+def _spec(
+    unit: str,
+    doc: str,
+    *,
+    lo: float | None = None,
+    hi: float | None = None,
+    lo_open: bool = False,
+    hi_open: bool = False,
+    choices: tuple[str, ...] | None = None,
+) -> Any:
+    """A dataclass field with no default and its documentation and range in the metadata."""
+    return field(
+        metadata={
+            "unit": unit,
+            "doc": doc,
+            "lo": lo,
+            "hi": hi,
+            "lo_open": lo_open,
+            "hi_open": hi_open,
+            "choices": choices,
+        }
+    )
+
+
+# --------------------------------------------------------------------------------------------
+# Sections
+# --------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class TetherParams:
+    """The tether (Table 1 of the note). Unstretched quantities throughout."""
+
+    length: float = _spec("m", "unstretched deployed length L", lo=0.0, lo_open=True, hi=1.0e5)
+    diameter: float = _spec("m", "cable diameter d", lo=0.0, lo_open=True, hi=1.0)
+    mass_per_length: float = _spec(
+        "kg/m", "mass per unit unstretched length m (no added mass of air)", lo=0.0, lo_open=True, hi=1.0e3
+    )
+    elastic_modulus: float = _spec(
+        "Pa", "Young's modulus E_T; axial stiffness E_T*A_T with A_T = pi d^2/4", lo=0.0, lo_open=True, hi=1.0e13
+    )
+    drag_tangential: float = _spec("-", "tangential (skin-friction) drag coefficient C_Dt", lo=0.0, hi=10.0)
+    drag_normal: float = _spec("-", "normal (cross-flow) drag coefficient C_Dn", lo=0.0, hi=10.0)
+    drag_tangential_reference: str = _spec(
+        "-",
+        "reference length of the tangential drag: 'perimeter' (pi d, the wetted perimeter) or 'diameter'",
+        choices=("perimeter", "diameter"),
+    )
+    drag_normal_reference: str = _spec(
+        "-",
+        "reference length of the normal drag: 'diameter' (projected width d) or 'perimeter' (the note as printed)",
+        choices=("diameter", "perimeter"),
+    )
+    nodes: int = _spec("-", "number of nodes N of the box scheme (N-1 boxes)", lo=3, hi=100000)
+    slack_tension: float = _spec(
+        "N",
+        "tension at zero strain of the slack regularisation T = EA*delta*ln(1+exp(eps/delta)); "
+        "delta = slack_tension/(EA ln 2). Far above it T = EA*eps exactly; below it T stays positive",
+        lo=0.0,
+        lo_open=True,
+        hi=1.0e6,
+    )
+
+
+@dataclass(frozen=True)
+class SimParams:
+    """Time stepping and the Newton-Raphson solver of the box scheme."""
+
+    dt: float = _spec("s", "time step of the coupled model", lo=0.0, lo_open=True, hi=10.0)
+    theta: float = _spec(
+        "-",
+        "time weighting of the box scheme on level k+1 (0.5: centred, second order, no dissipation; "
+        "0.51-0.55 damps unresolved axial modes)",
+        lo=0.5,
+        hi=1.0,
+    )
+    newton_tolerance: float = _spec(
+        "-",
+        "Newton convergence: scaled update and scaled residual both below this (velocities in m/s, "
+        "angles in rad, strain in units of 1e-3)",
+        lo=0.0,
+        lo_open=True,
+        hi=1.0e-2,
+    )
+    newton_max_iterations: int = _spec("-", "Newton iterations before a step is subdivided", lo=1, hi=100)
+    max_subdivisions: int = _spec(
+        "-", "times a failing step may be halved (recursively) before the solver gives up", lo=0, hi=20
+    )
+    position_correction_time: float = _spec(
+        "s",
+        "time constant of the feedback that keeps the integrated top node on the point it follows",
+        lo=0.0,
+        lo_open=True,
+        hi=1.0e4,
+    )
+
+
+@dataclass(frozen=True)
+class EnvironmentParams:
+    """Gravity."""
+
+    gravity: float = _spec("m/s^2", "gravitational acceleration g (0 switches weight and buoyancy off)", lo=0.0, hi=100.0)
+
+
+@dataclass(frozen=True)
+class AtmosphereParams:
+    """Air density: ISA troposphere by altitude, or a fixed value."""
+
+    model: str = _spec("-", "'isa' (standard atmosphere at each point's altitude) or 'fixed'", choices=("isa", "fixed"))
+    density: float = _spec("kg/m^3", "air density when model is 'fixed'", lo=0.0, hi=10.0)
+    anchor_altitude: float = _spec(
+        "m", "altitude of the tether anchor above mean sea level (for the ISA)", lo=-500.0, hi=5000.0
+    )
+
+
+@dataclass(frozen=True)
+class WindParams:
+    """Mean wind: horizontal, along +x of the ground frame (downwind)."""
+
+    speed: float = _spec("m/s", "mean horizontal wind speed U (at profile_reference_height if a profile is used)", lo=0.0, hi=80.0)
+    profile: str = _spec(
+        "-",
+        "'uniform' (the note: same speed at every height) or 'power_law' U(z) = U (z/z_ref)^a",
+        choices=("uniform", "power_law"),
+    )
+    profile_exponent: float = _spec("-", "power-law exponent a", lo=0.0, hi=1.0)
+    profile_reference_height: float = _spec(
+        "m", "height above the anchor at which the power-law speed equals 'speed'", lo=0.0, lo_open=True, hi=1.0e4
+    )
+    gusts_on_tether: bool = _spec(
+        "-",
+        "true: gusts and turbulence (a frozen field carried downwind) act on every tether node as well "
+        "as on the hull; false: on the hull only (the tether sees the mean wind)",
+    )
+
+
+@dataclass(frozen=True)
+class GustParams:
+    """The one-cosine discrete gust (Eq. 24): vertical, a frozen pattern carried by the mean wind."""
+
+    speed: float = _spec("m/s", "peak vertical gust speed U_de; positive is an up-gust", lo=-50.0, hi=50.0)
+    length: float = _spec("m", "gust length H (penetration distance from onset to end)", lo=0.0, lo_open=True, hi=1.0e5)
+    start: float = _spec("s", "time at which the gust front reaches the hull (its onset at the hull)", lo=0.0, hi=1.0e6)
+
+
+@dataclass(frozen=True)
+class TurbulenceParams:
+    """Von Karman turbulence (MIL-HDBK-1797 form), synthesised by Veers' sum of cosines."""
+
+    sigma: float = _spec("m/s", "target intensity sigma_w: standard deviation of the vertical gust", lo=0.0, hi=20.0)
+    scale: float = _spec("m", "vertical scale length L_w (762 m = 2500 ft)", lo=0.0, lo_open=True, hi=1.0e5)
+    seed: int = _spec("-", "seed of the random phases", lo=0, hi=2**63 - 1)
+    duration: float = _spec(
+        "s", "length of one synthesised record; its harmonics 2 pi k / duration are the frequencies", lo=0.0, lo_open=True, hi=1.0e6
+    )
+    frequency_min: float = _spec("Hz", "lowest synthesised frequency (the band's lower edge)", lo=0.0, hi=100.0)
+    frequency_max: float = _spec("Hz", "highest synthesised frequency (the band's upper edge)", lo=0.0, lo_open=True, hi=100.0)
+    longitudinal: bool = _spec("-", "also synthesise along-wind turbulence (the note: off)")
+    longitudinal_sigma: float = _spec("m/s", "intensity sigma_u of the along-wind component", lo=0.0, hi=20.0)
+    longitudinal_scale: float = _spec("m", "along-wind scale length L_u", lo=0.0, lo_open=True, hi=1.0e5)
+
+
+@dataclass(frozen=True)
+class Params:
+    """The whole parameter tree."""
+
+    tether: TetherParams
+    sim: SimParams
+    environment: EnvironmentParams
+    atmosphere: AtmosphereParams
+    wind: WindParams
+    gust: GustParams
+    turbulence: TurbulenceParams
+
+
+# --------------------------------------------------------------------------------------------
+# Loading and validation
+# --------------------------------------------------------------------------------------------
+
+_CONFIG_NAME = "kari_32m.yaml"
+
+
+def default_config_path() -> Path:
+    """The shipped default parameter file, ``config/kari_32m.yaml``.
+
+    Looked for, in order: ``$TETHER_SIM_CONFIG_DIR``, the source tree (editable installs and
+    checkouts), ``<prefix>/share/tether_sim/config`` (pip and colcon installs).
+    """
+    candidates = []
+    env_dir = os.environ.get("TETHER_SIM_CONFIG_DIR")
+    if env_dir:
+        candidates.append(Path(env_dir) / _CONFIG_NAME)
+    candidates.append(Path(__file__).resolve().parent.parent / "config" / _CONFIG_NAME)
+    candidates.append(Path(sys.prefix) / "share" / "tether_sim" / "config" / _CONFIG_NAME)
+    for path in candidates:
+        if path.is_file():
+            return path
+    raise ParameterError(
+        "cannot find the default parameter file " + _CONFIG_NAME + "; looked in "
+        + ", ".join(str(p.parent) for p in candidates)
+    )
+
+
+def _section_types() -> dict[str, type]:
+    hints = typing.get_type_hints(Params)
+    return dict(hints)
+
+
+def _read_ros_parameters(path: Path) -> dict[str, Any]:
+    """The ``ros__parameters`` mapping of a ROS 2 parameter file (first node entry that has one)."""
+    try:
+        with open(path, encoding="utf-8") as stream:
+            document = yaml_load(stream.read())
+    except OSError as exc:
+        raise ParameterError(f"cannot read parameter file {path}: {exc.strerror}") from None
+    except yaml.YAMLError as exc:
+        raise ParameterError(f"parameter file {path} is not valid YAML: {exc}") from None
+    if not isinstance(document, Mapping):
+        raise ParameterError(f"parameter file {path}: expected a mapping '<node>: ros__parameters: ...'")
+    for node_name, node_entry in document.items():
+        if isinstance(node_entry, Mapping) and "ros__parameters" in node_entry:
+            parameters = node_entry["ros__parameters"]
+            if not isinstance(parameters, Mapping):
+                raise ParameterError(f"parameter file {path}: '{node_name}.ros__parameters' is not a mapping")
+            return dict(parameters)
+    raise ParameterError(f"parameter file {path}: no 'ros__parameters' entry (ROS 2 parameter-file format)")
+
+
+def flatten(tree: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
+    """Nested mapping -> {'section.key': value} (the dotted names ROS gives nested parameters)."""
+    flat: dict[str, Any] = {}
+    for key, value in tree.items():
+        dotted = f"{prefix}{key}"
+        if isinstance(value, Mapping):
+            flat.update(flatten(value, dotted + "."))
+        elif dataclasses.is_dataclass(value) and not isinstance(value, type):
+            flat.update(flatten(dataclasses.asdict(value), dotted + "."))
+        else:
+            flat[dotted] = value
+    return flat
+
+
+def _range_text(meta: Mapping[str, Any], kind: type) -> str:
+    if meta["choices"]:
+        return "one of " + ", ".join(repr(c) for c in meta["choices"])
+    lo, hi = meta["lo"], meta["hi"]
+    left = "(" if meta["lo_open"] else "["
+    right = ")" if meta["hi_open"] else "]"
+    lo_text = "-inf" if lo is None else f"{lo:g}"
+    hi_text = "inf" if hi is None else f"{hi:g}"
+    name = {float: "a number", int: "an integer", bool: "true or false", str: "a string"}[kind]
+    if kind in (float, int):
+        return f"{name} in {left}{lo_text}, {hi_text}{right}"
+    return name
+
+
+def _check_value(key: str, value: Any, kind: type, meta: Mapping[str, Any]) -> Any:
+    """Type-check and range-check one value; returns it converted to ``kind``."""
+    allowed = _range_text(meta, kind)
+    if kind is bool:
+        if not isinstance(value, bool):
+            raise ParameterError(f"{key} = {value!r}: expected {allowed}")
+        return value
+    if kind is str:
+        if not isinstance(value, str):
+            raise ParameterError(f"{key} = {value!r}: expected {allowed}")
+        if meta["choices"] and value not in meta["choices"]:
+            raise ParameterError(f"{key} = {value!r}: expected {allowed}")
+        return value
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ParameterError(f"{key} = {value!r}: expected {allowed}")
+    if kind is int:
+        if isinstance(value, float):
+            if not value.is_integer():
+                raise ParameterError(f"{key} = {value!r}: expected {allowed}")
+            value = int(value)
+    else:
+        value = float(value)
+        if not math.isfinite(value):
+            raise ParameterError(f"{key} = {value!r}: expected {allowed}")
+    lo, hi = meta["lo"], meta["hi"]
+    too_low = lo is not None and (value <= lo if meta["lo_open"] else value < lo)
+    too_high = hi is not None and (value >= hi if meta["hi_open"] else value > hi)
+    if too_low or too_high:
+        raise ParameterError(f"{key} = {value!r}: expected {allowed}")
+    return value
+
+
+def _build_section(name: str, cls: type, values: Mapping[str, Any], where: str) -> Any:
+    if not isinstance(values, Mapping):
+        raise ParameterError(f"{name}: expected a mapping of parameters{where}")
+    hints = typing.get_type_hints(cls)
+    known = {f.name: f for f in dataclasses.fields(cls)}
+    for key in values:
+        if key not in known:
+            raise ParameterError(
+                f"{name}.{key}: unknown parameter{where}; {name} has " + ", ".join(sorted(known))
+            )
+    kwargs = {}
+    for key, spec in known.items():
+        dotted = f"{name}.{key}"
+        if key not in values:
+            raise ParameterError(f"{dotted}: missing{where}")
+        kwargs[key] = _check_value(dotted, values[key], hints[key], spec.metadata)
+    return cls(**kwargs)
+
+
+def _deep_merge(base: dict[str, Any], overlay: Mapping[str, Any]) -> dict[str, Any]:
+    merged = dict(base)
+    for key, value in overlay.items():
+        if isinstance(value, Mapping) and isinstance(merged.get(key), Mapping):
+            merged[key] = _deep_merge(dict(merged[key]), value)
+        else:
+            merged[key] = value
+    return merged
+
+
+def params_from_tree(tree: Mapping[str, Any], where: str = "") -> Params:
+    """Validate a nested ``{section: {key: value}}`` mapping into :class:`Params`."""
+    sections = _section_types()
+    for name in tree:
+        if name not in sections:
+            raise ParameterError(f"{name}: unknown parameter section{where}; sections are " + ", ".join(sections))
+    built = {}
+    for name, cls in sections.items():
+        if name not in tree:
+            raise ParameterError(f"{name}: missing parameter section{where}")
+        built[name] = _build_section(name, cls, tree[name], where)
+    return Params(**built)
+
+
+def parse_override(text: str) -> tuple[str, Any]:
+    """``'tether.length=900'`` -> ``('tether.length', 900)``; the value is read as YAML."""
+    if "=" not in text:
+        raise ParameterError(f"override {text!r}: expected key=value, e.g. tether.elastic_modulus=5e9")
+    key, raw = text.split("=", 1)
+    key = key.strip()
+    try:
+        value = yaml_load(raw) if raw.strip() else raw
+    except yaml.YAMLError:
+        value = raw
+    return key, value
+
+
+def _apply_flat(tree: dict[str, Any], overrides: Mapping[str, Any]) -> dict[str, Any]:
+    tree = _deep_merge({}, tree)
+    for dotted, value in overrides.items():
+        parts = dotted.split(".")
+        if len(parts) != 2:
+            raise ParameterError(f"{dotted}: expected section.key, e.g. tether.length")
+        section, key = parts
+        if section not in tree or not isinstance(tree[section], Mapping):
+            raise ParameterError(f"{dotted}: unknown parameter section {section!r}")
+        tree[section] = dict(tree[section])
+        tree[section][key] = value
+    return tree
+
+
+def load_params(
+    path: str | os.PathLike[str] | None = None,
+    overrides: Mapping[str, Any] | Iterable[str] = (),
+) -> Params:
+    """Load and validate parameters.
+
+    The default file ``config/kari_32m.yaml`` is read first; ``path`` (if given) is laid over it,
+    so a preset only needs the keys it changes; then ``overrides`` (``{'tether.length': 900}`` or
+    ``['tether.length=900']``).
+    """
+    base_path = default_config_path()
+    tree = _read_ros_parameters(base_path)
+    if path is not None and Path(path).resolve() != base_path.resolve():
+        tree = _deep_merge(tree, _read_ros_parameters(Path(path)))
+    if not isinstance(overrides, Mapping):
+        overrides = dict(parse_override(item) for item in overrides)
+    tree = _apply_flat(tree, overrides)
+    where = f" (in {path})" if path is not None else ""
+    return params_from_tree(tree, where)
+
+
+def with_overrides(params: Params, overrides: Mapping[str, Any]) -> Params:
+    """A copy of ``params`` with dotted keys replaced, validated like a file."""
+    tree = {name: dataclasses.asdict(getattr(params, name)) for name in _section_types()}
+    return params_from_tree(_apply_flat(tree, overrides))
+
+
+@dataclass(frozen=True)
+class ParameterSpec:
+    """Documentation of one parameter: for the README table and for ROS parameter descriptors."""
+
+    name: str
+    kind: type
+    unit: str
+    doc: str
+    allowed: str
+    lo: float | None
+    hi: float | None
+    choices: tuple[str, ...] | None
+
+
+def parameter_specs() -> list[ParameterSpec]:
+    """Every parameter of the tree, in declaration order."""
+    specs = []
+    for section, cls in _section_types().items():
+        hints = typing.get_type_hints(cls)
+        for f in dataclasses.fields(cls):
+            meta = f.metadata
+            specs.append(
+                ParameterSpec(
+                    name=f"{section}.{f.name}",
+                    kind=hints[f.name],
+                    unit=meta["unit"],
+                    doc=meta["doc"],
+                    allowed=_range_text(meta, hints[f.name]),
+                    lo=meta["lo"],
+                    hi=meta["hi"],
+                    choices=meta["choices"],
+                )
+            )
+    return specs
+
