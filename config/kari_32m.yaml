@@ -13,7 +13,8 @@
       drag_tangential_reference: perimeter   # skin friction acts on the wetted perimeter pi d
       drag_normal_reference: diameter        # cross-flow drag on the projected width d (the note prints pi d: a misprint)
       nodes: 51
-      slack_tension: 1.0            # N, regularisation of a slack tether (see README)
+      tension_floor: 10.0           # N, slack regularisation: smallest tension (see README)
+      slack_axial_stiffness_ratio: 0.05   # slack regularisation: axial resistance to shortening when slack
     sim:
       dt: 0.05                      # s
       theta: 0.52                   # box-scheme time weighting (0.5 = centred)
@@ -32,6 +33,7 @@
       profile: uniform              # uniform | power_law
       profile_exponent: 0.14        # used by power_law only
       profile_reference_height: 500.0   # m above the anchor, used by power_law only
+      profile_minimum_height: 1.0   # m, power_law is evaluated at max(z, this): finite at the anchor
       gusts_on_tether: true         # the frozen gust field also acts on the tether nodes
     gust:                           # one-cosine discrete gust: the note's reference case
       speed: 4.11                   # m/s, U_de, positive up
@@ -47,3 +49,32 @@
       longitudinal: false
       longitudinal_sigma: 0.9       # m/s
       longitudinal_scale: 762.0     # m
+    hull:                           # Table 2; positions from the nose (docs/hull_derivation.md)
+      weight: 990.0                 # kg, acts at the CG
+      buoyancy: 1450.0              # kg, acts at the CB; constant while the density varies
+      added_mass_model: single      # single (the note) | separate
+      mass: 1640.0                  # kg incl. added mass (Table 2), both axes when single
+      mass_axial: 1728.0            # kg, separate only: 990 + gas 500 + k1 rho V (k1 = 0.122, 3:1 spheroid)
+      mass_normal: 3058.0           # kg, separate only: 990 + gas 500 + k2 rho V (k2 = 0.804)
+      pitch_inertia: 160700.0       # kg m^2 about the mass centre incl. added inertia (Table 2)
+      volume: 1746.0                # m^3 (S = V^(2/3) = 145.0 m^2)
+      length: 32.8                  # m, reference length C
+      diameter: 10.9                # m
+      cg_aft: 15.60                 # m aft of the nose (provisional)
+      cg_below: 2.00                # m below the axis
+      cm_aft: 14.71                 # m
+      cm_below: 1.21                # m
+      cb_aft: 14.10                 # m: 0.43 L, the envelope volume centroid
+      cb_below: 0.0                 # m: on the axis
+      ct_aft: 10.35                 # m: bridle confluence point
+      ct_below: 6.0                 # m: below the envelope (radius 5.45 m)
+    aero:                           # Eqs. 13-15, alpha in degrees
+      cn_0: 0.0201
+      cn_alpha: -0.0259             # 1/deg
+      ca_0: -0.0819
+      ca_alpha: 0.0004              # 1/deg
+      ca_alpha2: 0.0002             # 1/deg^2
+      cm0_0: 0.0216
+      cm0_alpha: -0.0116            # 1/deg
+      alpha_min: -15.0              # deg, trusted range of the fits (C_A turns positive at -21.3 and +19.3)
+      alpha_max: 15.0               # deg

@@ -29,11 +29,11 @@ __all__ = [
     "ParameterError",
     "Params",
     "default_config_path",
-    "load_params",
-    "with_overrides",
-    "parse_override",
     "flatten",
+    "load_params",
     "parameter_specs",
+    "parse_override",
+    "with_overrides",
 ]
 
 
@@ -57,7 +57,7 @@ _Yaml12Loader.add_implicit_resolver(
 
 def yaml_load(text: str) -> Any:
     """Parse YAML text the way ROS 2 parameter files are parsed (YAML 1.2 numbers)."""
-    return yaml.load(text, Loader=_Yaml12Loader)  # noqa: S506 - a SafeLoader subclass
+    return yaml.load(text, Loader=_Yaml12Loader)
 
 
 class ParameterError(ValueError):
@@ -118,13 +118,22 @@ class TetherParams:
         choices=("diameter", "perimeter"),
     )
     nodes: int = _spec("-", "number of nodes N of the box scheme (N-1 boxes)", lo=3, hi=100000)
-    slack_tension: float = _spec(
+    tension_floor: float = _spec(
         "N",
-        "tension at zero strain of the slack regularisation T = EA*delta*ln(1+exp(eps/delta)); "
-        "delta = slack_tension/(EA ln 2). Far above it T = EA*eps exactly; below it T stays positive",
+        "slack regularisation, part 1: the tension never falls below this floor T_f (a smooth floor, "
+        "T = T_f + EA*d*ln(1+exp((eps - T_f/EA)/d)), d = T_f/EA; above a few T_f it is EA*eps exactly). "
+        "It keeps the transverse wave speed at least sqrt(T_f/m)",
         lo=0.0,
         lo_open=True,
-        hi=1.0e6,
+        hi=1.0e5,
+    )
+    slack_axial_stiffness_ratio: float = _spec(
+        "-",
+        "slack regularisation, part 2: in a slack stretch (eps < 0) the axial momentum equation resists "
+        "further shortening with stiffness ratio*EA, so the length a real cable would fold away stays "
+        "accounted for and the box scheme keeps a finite axial wave speed; tension outputs never see it",
+        lo=0.0,
+        hi=1.0,
     )
 
 
@@ -165,7 +174,9 @@ class SimParams:
 class EnvironmentParams:
     """Gravity."""
 
-    gravity: float = _spec("m/s^2", "gravitational acceleration g (0 switches weight and buoyancy off)", lo=0.0, hi=100.0)
+    gravity: float = _spec(
+        "m/s^2", "gravitational acceleration g (0 switches weight and buoyancy off)", lo=0.0, hi=100.0
+    )
 
 
 @dataclass(frozen=True)
@@ -183,7 +194,9 @@ class AtmosphereParams:
 class WindParams:
     """Mean wind: horizontal, along +x of the ground frame (downwind)."""
 
-    speed: float = _spec("m/s", "mean horizontal wind speed U (at profile_reference_height if a profile is used)", lo=0.0, hi=80.0)
+    speed: float = _spec(
+        "m/s", "mean horizontal wind speed U (at profile_reference_height if a profile is used)", lo=0.0, hi=80.0
+    )
     profile: str = _spec(
         "-",
         "'uniform' (the note: same speed at every height) or 'power_law' U(z) = U (z/z_ref)^a",
@@ -192,6 +205,14 @@ class WindParams:
     profile_exponent: float = _spec("-", "power-law exponent a", lo=0.0, hi=1.0)
     profile_reference_height: float = _spec(
         "m", "height above the anchor at which the power-law speed equals 'speed'", lo=0.0, lo_open=True, hi=1.0e4
+    )
+    profile_minimum_height: float = _spec(
+        "m",
+        "the power law is evaluated at max(z, this height): the anchor (z = 0) and points below it get a finite, "
+        "positive speed",
+        lo=0.0,
+        lo_open=True,
+        hi=1.0e3,
     )
     gusts_on_tether: bool = _spec(
         "-",
@@ -217,13 +238,107 @@ class TurbulenceParams:
     scale: float = _spec("m", "vertical scale length L_w (762 m = 2500 ft)", lo=0.0, lo_open=True, hi=1.0e5)
     seed: int = _spec("-", "seed of the random phases", lo=0, hi=2**63 - 1)
     duration: float = _spec(
-        "s", "length of one synthesised record; its harmonics 2 pi k / duration are the frequencies", lo=0.0, lo_open=True, hi=1.0e6
+        "s",
+        "length of one synthesised record; its harmonics 2 pi k / duration are the frequencies",
+        lo=0.0,
+        lo_open=True,
+        hi=1.0e6,
     )
     frequency_min: float = _spec("Hz", "lowest synthesised frequency (the band's lower edge)", lo=0.0, hi=100.0)
-    frequency_max: float = _spec("Hz", "highest synthesised frequency (the band's upper edge)", lo=0.0, lo_open=True, hi=100.0)
+    frequency_max: float = _spec(
+        "Hz", "highest synthesised frequency (the band's upper edge)", lo=0.0, lo_open=True, hi=100.0
+    )
     longitudinal: bool = _spec("-", "also synthesise along-wind turbulence (the note: off)")
     longitudinal_sigma: float = _spec("m/s", "intensity sigma_u of the along-wind component", lo=0.0, hi=20.0)
     longitudinal_scale: float = _spec("m", "along-wind scale length L_u", lo=0.0, lo_open=True, hi=1.0e5)
+
+
+@dataclass(frozen=True)
+class HullParams:
+    """The hull as a rigid body (Table 2 of the note) and the positions the note does not give.
+
+    Positions are measured from the nose: ``*_aft`` along the hull axis, positive AFT of the nose;
+    ``*_below`` normal to the axis, positive DOWN (body +z). See docs/hull_derivation.md.
+    """
+
+    weight: float = _spec("kg", "mass whose weight W g acts at the centre of gravity (Table 2: 990)", lo=0.0, hi=1.0e6)
+    buoyancy: float = _spec(
+        "kg",
+        "buoyancy B as a mass, force B g at the centre of buoyancy; constant whatever the density (1450)",
+        lo=0.0,
+        hi=1.0e6,
+    )
+    added_mass_model: str = _spec(
+        "-",
+        "'single': 'mass' on both body axes (the note); 'separate': mass_axial and mass_normal, with the "
+        "Kirchhoff cross terms (m_z q w, m_x q u, Munk moment (m_x - m_z) u w) they imply",
+        choices=("single", "separate"),
+    )
+    mass: float = _spec(
+        "kg",
+        "inertial mass including added mass, both axes, when added_mass_model is 'single' (Table 2: 1640)",
+        lo=0.0,
+        lo_open=True,
+        hi=1.0e6,
+    )
+    mass_axial: float = _spec(
+        "kg", "inertial mass m_x along the hull axis incl. added mass ('separate' only)", lo=0.0, lo_open=True, hi=1.0e6
+    )
+    mass_normal: float = _spec(
+        "kg",
+        "inertial mass m_z normal to the hull axis incl. added mass ('separate' only)",
+        lo=0.0,
+        lo_open=True,
+        hi=1.0e6,
+    )
+    pitch_inertia: float = _spec(
+        "kg m^2",
+        "pitch inertia I_yy about the mass centre incl. added inertia (Table 2: 160700)",
+        lo=0.0,
+        lo_open=True,
+        hi=1.0e9,
+    )
+    volume: float = _spec(
+        "m^3", "hull volume V; aerodynamic reference area S = V^(2/3)", lo=0.0, lo_open=True, hi=1.0e7
+    )
+    length: float = _spec("m", "hull length, the aerodynamic reference length C", lo=0.0, lo_open=True, hi=1.0e3)
+    diameter: float = _spec("m", "maximum hull diameter (geometry checks only)", lo=0.0, lo_open=True, hi=1.0e3)
+    cg_aft: float = _spec("m", "centre of gravity: distance aft of the nose along the axis", lo=-1.0e3, hi=1.0e3)
+    cg_below: float = _spec("m", "centre of gravity: distance below the hull axis", lo=-1.0e3, hi=1.0e3)
+    cm_aft: float = _spec(
+        "m",
+        "mass centre (body-axis origin, centre of the inertia incl. added mass): distance aft of the nose",
+        lo=-1.0e3,
+        hi=1.0e3,
+    )
+    cm_below: float = _spec("m", "mass centre: distance below the hull axis", lo=-1.0e3, hi=1.0e3)
+    cb_aft: float = _spec("m", "centre of buoyancy: distance aft of the nose", lo=-1.0e3, hi=1.0e3)
+    cb_below: float = _spec("m", "centre of buoyancy: distance below the hull axis", lo=-1.0e3, hi=1.0e3)
+    ct_aft: float = _spec("m", "confluence (tether attachment) point: distance aft of the nose", lo=-1.0e3, hi=1.0e3)
+    ct_below: float = _spec("m", "confluence point: distance below the hull axis", lo=-1.0e3, hi=1.0e3)
+
+
+@dataclass(frozen=True)
+class AeroParams:
+    """Hull aerodynamics (Eqs. 11-15): forces at the nose, alpha in degrees in the fits.
+
+    C_N = cn_0 + cn_alpha a, C_A = ca_0 + ca_alpha a + ca_alpha2 a^2, C_M0 = cm0_0 + cm0_alpha a (a in deg);
+    outside [alpha_min, alpha_max] the coefficients hold their end values.
+    """
+
+    cn_0: float = _spec("-", "normal-force coefficient at alpha = 0 (N along body +z, down)", lo=-10.0, hi=10.0)
+    cn_alpha: float = _spec("1/deg", "normal-force slope dC_N/dalpha", lo=-10.0, hi=10.0)
+    ca_0: float = _spec(
+        "-", "axial-force coefficient at alpha = 0 (A along body +x; negative is drag)", lo=-10.0, hi=10.0
+    )
+    ca_alpha: float = _spec("1/deg", "axial-force coefficient, linear term", lo=-10.0, hi=10.0)
+    ca_alpha2: float = _spec("1/deg^2", "axial-force coefficient, quadratic term", lo=-10.0, hi=10.0)
+    cm0_0: float = _spec(
+        "-", "pitching-moment coefficient about the nose at alpha = 0 (positive nose-up)", lo=-10.0, hi=10.0
+    )
+    cm0_alpha: float = _spec("1/deg", "pitching-moment slope about the nose", lo=-10.0, hi=10.0)
+    alpha_min: float = _spec("deg", "lower end of the trusted alpha range (held below it)", lo=-90.0, hi=0.0)
+    alpha_max: float = _spec("deg", "upper end of the trusted alpha range (held above it)", lo=0.0, hi=90.0)
 
 
 @dataclass(frozen=True)
@@ -237,6 +352,8 @@ class Params:
     wind: WindParams
     gust: GustParams
     turbulence: TurbulenceParams
+    hull: HullParams
+    aero: AeroParams
 
 
 # --------------------------------------------------------------------------------------------
