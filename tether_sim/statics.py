@@ -44,6 +44,11 @@ from .cable import (
 Array = NDArray[np.float64]
 
 
+MAX_STATIC_STRAIN = 0.05
+"""A static shape needing more strain than this is refused: linear elasticity far past the breaking
+strain of any tether fibre (1-4 %) describes no real tether, so the ends are out of reach."""
+
+
 class StaticsError(RuntimeError):
     """No static shape satisfies the conditions (e.g. the ends are farther apart than the tether reaches)."""
 
@@ -172,7 +177,9 @@ def static_from_top(
         if props.atmosphere.model == "fixed" or abs(new_height - height) < 1e-9 * max(1.0, abs(height)):
             break
         height = new_height
-    return _shape(Y, props)
+    shape = _shape(Y, props)
+    _check_strain(shape)
+    return shape
 
 
 def static_between(
@@ -203,7 +210,18 @@ def static_between(
     if not solution.success or np.max(np.abs(miss(solution.x))) * props.length > 1e-6:
         raise StaticsError(f"no static shape reaches the top at ({X:g}, {Z:g}) m: {solution.message}")
     Y, _, _ = _march(props, math.exp(solution.x[0]), solution.x[1], Z, wind, time)
-    return _shape(Y, props)
+    shape = _shape(Y, props)
+    _check_strain(shape)
+    return shape
+
+
+def _check_strain(shape: StaticShape) -> None:
+    strain = float(np.max(shape.Y[:, EPS]))
+    if strain > MAX_STATIC_STRAIN:
+        raise StaticsError(
+            f"the tether would need a strain of {strain:.3g} (tension {shape.tension.max():.4g} N) to hold "
+            f"this shape; more than {MAX_STATIC_STRAIN:g} is out of reach of any real tether"
+        )
 
 
 # --------------------------------------------------------------------------------------------
@@ -263,8 +281,10 @@ def elastic_catenary(props: CableProperties, X: float, Z: float) -> Catenary:
         return Catenary(math.exp(p[0]), p[1], w, EA, L)
 
     def miss(p: Array) -> Array:
-        x, z = make(p).position(L)
-        return np.array([x - X, z - Z]) / L
+        with np.errstate(over="ignore", invalid="ignore"):
+            x, z = make(p).position(L)
+        out = np.array([x - X, z - Z]) / L
+        return np.where(np.isfinite(out), out, 1.0e6)
 
     chord = math.hypot(X, Z)
     # first guess: a straight line at the chord angle carrying half the weight at each end

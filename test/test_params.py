@@ -1,0 +1,95 @@
+"""The parameter tree: loading, validation, overrides, documentation."""
+
+from __future__ import annotations
+
+import textwrap
+from pathlib import Path
+
+import pytest
+
+from tether_sim.params import ParameterError, load_params, parameter_specs, parse_override, with_overrides
+
+
+def test_defaults_are_the_notes_tether() -> None:
+    p = load_params()
+    # Table 1 of the note
+    assert p.tether.length == 980.0
+    assert p.tether.diameter == 0.0158
+    assert p.tether.mass_per_length == 0.300
+    assert p.tether.elastic_modulus == 16.3e9
+    assert p.tether.drag_tangential == 0.035
+    assert p.tether.drag_normal == 1.17
+
+
+@pytest.mark.parametrize(
+    ("override", "fragment"),
+    [
+        ({"tether.nodes": 2}, "tether.nodes = 2: expected an integer in [3, 100000]"),
+        ({"tether.length": -5.0}, "tether.length = -5.0: expected a number in (0, 100000]"),
+        ({"tether.elastic_modulus": 0.0}, "tether.elastic_modulus = 0.0: expected a number in (0, 1e+13]"),
+        ({"sim.theta": 0.4}, "sim.theta = 0.4: expected a number in [0.5, 1]"),
+        ({"sim.dt": "fast"}, "sim.dt = 'fast': expected a number"),
+        ({"sim.dt": float("nan")}, "sim.dt = nan"),
+        ({"tether.nodes": 10.5}, "tether.nodes = 10.5: expected an integer"),
+        ({"tether.nodes": True}, "tether.nodes = True: expected an integer"),
+        ({"atmosphere.model": "mars"}, "atmosphere.model = 'mars': expected one of 'isa', 'fixed'"),
+        ({"tether.colour": 1}, "tether.colour: unknown parameter"),
+        ({"winch.speed": 1}, "unknown parameter section 'winch'"),
+    ],
+)
+def test_bad_values_name_the_key_and_the_range(override: dict, fragment: str) -> None:
+    with pytest.raises(ParameterError) as info:
+        load_params(overrides=override)
+    assert fragment in str(info.value)
+
+
+def test_unknown_key_in_a_file_is_rejected(tmp_path: Path) -> None:
+    path = tmp_path / "bad.yaml"
+    path.write_text(
+        textwrap.dedent(
+            """
+            /**:
+              ros__parameters:
+                tether:
+                  lenght: 900.0
+            """
+        )
+    )
+    with pytest.raises(ParameterError, match=r"tether\.lenght: unknown parameter \(in .*bad.yaml\)"):
+        load_params(path)
+
+
+def test_partial_file_overlays_the_defaults(tmp_path: Path) -> None:
+    path = tmp_path / "short.yaml"
+    path.write_text("/**:\n  ros__parameters:\n    tether:\n      length: 500.0\n      elastic_modulus: 5e9\n")
+    p = load_params(path)
+    assert p.tether.length == 500.0
+    assert p.tether.elastic_modulus == 5e9  # YAML 1.2 float, as ROS 2 reads it
+    assert p.tether.diameter == load_params().tether.diameter
+
+
+def test_not_a_parameter_file(tmp_path: Path) -> None:
+    path = tmp_path / "plain.yaml"
+    path.write_text("tether:\n  length: 1\n")
+    with pytest.raises(ParameterError, match="no 'ros__parameters' entry"):
+        load_params(path)
+    with pytest.raises(ParameterError, match="cannot read parameter file"):
+        load_params(tmp_path / "missing.yaml")
+
+
+def test_override_strings() -> None:
+    assert parse_override("tether.elastic_modulus=5e9") == ("tether.elastic_modulus", 5e9)
+    assert parse_override("atmosphere.model=fixed") == ("atmosphere.model", "fixed")
+    with pytest.raises(ParameterError, match="expected key=value"):
+        parse_override("tether.length")
+    p = load_params(overrides=["tether.nodes=21"])
+    assert p.tether.nodes == 21
+    assert with_overrides(p, {"sim.dt": 0.01}).sim.dt == 0.01
+
+
+def test_every_parameter_is_documented_in_the_readme() -> None:
+    readme = (Path(__file__).resolve().parent.parent / "README.md").read_text()
+    missing = [spec.name for spec in parameter_specs() if f"`{spec.name}`" not in readme]
+    assert not missing, f"parameters missing from the README's table: {missing}"
+    for spec in parameter_specs():
+        assert spec.unit and spec.doc, spec.name
