@@ -93,3 +93,13 @@ def test_every_parameter_is_documented_in_the_readme() -> None:
     assert not missing, f"parameters missing from the README's table: {missing}"
     for spec in parameter_specs():
         assert spec.unit and spec.doc, spec.name
+
+
+def test_readme_parameter_table_is_current() -> None:
+    """The README's table is exactly what `tether-sim params` prints for the shipped defaults."""
+    from tether_sim.cli import parameter_table
+
+    readme = (Path(__file__).resolve().parent.parent / "README.md").read_text()
+    start = readme.index("<!-- params-table:start -->\n") + len("<!-- params-table:start -->\n")
+    end = readme.index("<!-- params-table:end -->")
+    assert readme[start:end] == parameter_table(load_params()), "regenerate it with: tether-sim params"

@@ -645,15 +645,18 @@ class Tether:
             update = update.reshape(-1, 4)
             norm = float(np.dot(R, R))
             scaled_u = np.max(np.abs(update).ravel() * self._scale_update)
-            worst_node = int(np.argmax(np.abs(R)) // 4)
-            if np.max(np.abs(R)) <= tol and scaled_u <= tol:
-                return Y + update
             step = 1.0
             for _ in range(12):
                 Y_trial = Y + step * update
                 R_trial, env_trial = scaled_residual(Y_trial)
-                if np.all(np.isfinite(R_trial)) and float(np.dot(R_trial, R_trial)) < (1.0 - 1e-4 * step) * norm:
+                if np.all(np.isfinite(R_trial)) and (
+                    np.max(np.abs(R_trial)) <= tol or float(np.dot(R_trial, R_trial)) < (1.0 - 1e-4 * step) * norm
+                ):
                     break
                 step *= 0.5
             Y, R, env = Y_trial, R_trial, env_trial
+            worst_node = int(np.argmax(np.abs(R)) // 4) if np.all(np.isfinite(R)) else worst_node
+            # converged: the last (full) update was small and the residual *at the returned state* is small
+            if step == 1.0 and scaled_u <= tol and np.max(np.abs(R)) <= tol:
+                return Y
         raise CableSolverError("box-scheme Newton iteration did not converge", t_new, min(worst_node, props.nodes - 1))

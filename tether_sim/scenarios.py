@@ -127,7 +127,7 @@ def run_prescribed_motion(
 
     dt = params.sim.dt
     sample_dt = min(SAMPLE_INTERVAL_S, dt)
-    n_samples = int(math.floor(duration / sample_dt + 1e-9)) + 1
+    n_samples = math.floor(duration / sample_dt + 1e-9) + 1
     sample_times = np.arange(n_samples) * sample_dt
     tension_top = np.empty(n_samples)
     tension_ground = np.empty(n_samples)
