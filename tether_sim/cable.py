@@ -53,9 +53,9 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.linalg import solve_banded
 
 from .atmosphere import air_density
+from .newton import NewtonConvergenceError, NewtonSettings, newton_solve
 from .params import AtmosphereParams, Params
 
 Array = NDArray[np.float64]
@@ -612,51 +612,29 @@ class Tether:
         return self.Y.copy()
 
     def _newton(self, dt: float, t_new: float, velocity: Array) -> Array:
-        """Newton-Raphson with a backtracking line search on the scaled residual.
-
-        The line search matters where the tension law bends sharply (a stretch going slack):
-        there a full Newton step can jump across the knee and back for ever; halving the step
-        until the residual norm decreases restores convergence.
-        """
         props, theta = self.props, self.sim.theta
         old = OldLevel.build(self.Y, self.environment(self.Y, self.time), props, theta)
-        Y = self._predict(dt)
-        r_scale = residual_scale(props, dt)
-        tol = self.sim.newton_tolerance
 
-        def scaled_residual(Y_trial: Array) -> tuple[Array, Environment]:
-            env_trial = self.environment(Y_trial, t_new)
-            return residual(Y_trial, old, env_trial, props, dt, theta, velocity) * r_scale, env_trial
+        def evaluate(z: Array) -> tuple[Array, Environment]:
+            Y = z.reshape(-1, 4)
+            env = self.environment(Y, t_new)
+            return residual(Y, old, env, props, dt, theta, velocity), env
 
-        R, env = scaled_residual(Y)
-        worst_node = props.nodes - 1
-        for _ in range(self.sim.newton_max_iterations):
-            if not np.all(np.isfinite(R)):
-                worst_node = int(np.flatnonzero(~np.isfinite(R))[0] // 4)
-                break
-            ab = banded_jacobian(Y, old, env, props, dt, theta, velocity)
-            try:
-                update = solve_banded(BANDS, ab, -R / r_scale, overwrite_ab=True, check_finite=False)
-            except (np.linalg.LinAlgError, ValueError):
-                break
-            self.stats.newton_iterations += 1
-            if not np.all(np.isfinite(update)):
-                break
-            update = update.reshape(-1, 4)
-            norm = float(np.dot(R, R))
-            scaled_u = np.max(np.abs(update).ravel() * self._scale_update)
-            step = 1.0
-            for _ in range(12):
-                Y_trial = Y + step * update
-                R_trial, env_trial = scaled_residual(Y_trial)
-                if np.all(np.isfinite(R_trial)) and (
-                    np.max(np.abs(R_trial)) <= tol or float(np.dot(R_trial, R_trial)) < (1.0 - 1e-4 * step) * norm
-                ):
-                    break
-                step *= 0.5
-            Y, R, env = Y_trial, R_trial, env_trial
-            worst_node = int(np.argmax(np.abs(R)) // 4) if np.all(np.isfinite(R)) else worst_node
-            # converged: the last (full) update was small and the residual *at the returned state* is small
-            if step == 1.0 and scaled_u <= tol and np.max(np.abs(R)) <= tol:
-                return Y
-        raise CableSolverError("box-scheme Newton iteration did not converge", t_new, min(worst_node, props.nodes - 1))
+        def jacobian(z: Array, env: Environment) -> Array:
+            return banded_jacobian(z.reshape(-1, 4), old, env, props, dt, theta, velocity)
+
+        try:
+            z, iterations = newton_solve(
+                evaluate,
+                jacobian,
+                self._predict(dt).ravel(),
+                residual_scale(props, dt),
+                self._scale_update,
+                BANDS,
+                NewtonSettings(self.sim.newton_tolerance, self.sim.newton_max_iterations),
+            )
+        except NewtonConvergenceError as failure:
+            node = min(failure.index // 4, props.nodes - 1)
+            raise CableSolverError("box-scheme Newton iteration did not converge", t_new, node) from None
+        self.stats.newton_iterations += iterations
+        return z.reshape(-1, 4)
