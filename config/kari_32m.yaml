@@ -60,14 +60,19 @@
       volume: 1746.0                # m^3 (S = V^(2/3) = 145.0 m^2)
       length: 32.8                  # m, reference length C
       diameter: 10.9                # m
-      cg_aft: 15.60                 # m aft of the nose (provisional)
-      cg_below: 2.00                # m below the axis
-      cm_aft: 14.71                 # m
-      cm_below: 1.21                # m
-      cb_aft: 14.10                 # m: 0.43 L, the envelope volume centroid
-      cb_below: 0.0                 # m: on the axis
-      ct_aft: 10.35                 # m: bridle confluence point
-      ct_below: 6.0                 # m: below the envelope (radius 5.45 m)
+      # Positions in m from the nose: *_aft along the axis (aft +), *_below normal to it (down +).
+      # The note gives none of them. This is the physically plausible geometry that comes closest to
+      # the note's mean tether reactions (a grid over the plausible box, docs/hull_derivation.md s. 10):
+      # it still trims at 4-7 deg and overshoots them by +25 % (12.5 m/s) to +142 % (32.5 m/s).
+      # config/kari_32m_note_trim.yaml reproduces them, at the price of a non-physical bridle.
+      cg_aft: 15.28                 # CG 1.5 m aft of the CB (tail and fins) ...
+      cg_below: 2.0                 # ... and 2 m below it (payload, bridle, lower fins)
+      cm_aft: 14.69                 # mass centre: (990 kg at the CG + 650 kg gas and added mass at the CB) / 1640
+      cm_below: 1.21
+      cb_aft: 13.78                 # 0.42 L: centroid of the envelope volume, on the axis
+      cb_below: 0.0
+      ct_aft: 10.03                 # confluence point 3.75 m forward of the CB (zero-wind pitch -2.9 deg) ...
+      ct_below: 6.0                 # ... 0.55 m below the envelope bottom (radius 5.45 m)
     aero:                           # Eqs. 13-15, alpha in degrees
       cn_0: 0.0201
       cn_alpha: -0.0259             # 1/deg
