@@ -18,7 +18,7 @@
     sim:
       dt: 0.05                      # s
       theta: 0.52                   # box-scheme time weighting (0.5 = centred)
-      newton_tolerance: 1.0e-9
+      newton_tolerance: 1.0e-6        # scaled update and residual; Newton converges quadratically, so the state is good to ~1e-12
       newton_max_iterations: 10
       max_subdivisions: 8
       position_correction_time: 5.0 # s

@@ -371,6 +371,19 @@ def residual(
     top_velocity: Array,
 ) -> Array:
     """The 4N equations of one step (anchor rows, box rows, top rows), for the new level ``Y``."""
+    return residual_and_terms(Y, old, env, props, dt, theta, top_velocity)[0]
+
+
+def residual_and_terms(
+    Y: Array,
+    old: OldLevel,
+    env: Environment,
+    props: CableProperties,
+    dt: float,
+    theta: float,
+    top_velocity: Array,
+) -> tuple[Array, _NodeTerms]:
+    """:func:`residual`, and the node terms it computed (the Jacobian at the same ``Y`` reuses them)."""
     terms = _node_terms(Y, env, props)
     a, b = slice(0, -1), slice(1, None)
     Y_theta = theta * Y + (1.0 - theta) * old.Y
@@ -381,14 +394,24 @@ def residual(
     boxes[:, 0] += 0.5 * theta * (terms.F1[a] + terms.F1[b])
     boxes[:, 1] += 0.5 * theta * (terms.F2[a] + terms.F2[b])
     boxes += old.space_and_source
-    return np.concatenate((Y[0, :2], boxes.ravel(), top_velocity_rows(Y[-1], top_velocity)))
+    return np.concatenate((Y[0, :2], boxes.ravel(), top_velocity_rows(Y[-1], top_velocity))), terms
 
 
 def box_jacobian(
-    Y: Array, old: OldLevel, env: Environment, props: CableProperties, dt: float, theta: float
+    Y: Array,
+    old: OldLevel,
+    env: Environment,
+    props: CableProperties,
+    dt: float,
+    theta: float,
+    terms: _NodeTerms | None = None,
 ) -> Array:
-    """d(box equations)/d(Y_a, Y_b) at the new level: shape (N-1, 4, 8), analytic."""
-    terms = _node_terms(Y, env, props)
+    """d(box equations)/d(Y_a, Y_b) at the new level: shape (N-1, 4, 8), analytic.
+
+    ``terms``: the node terms at ``Y`` (from :func:`residual_and_terms`), computed if not given.
+    """
+    if terms is None:
+        terms = _node_terms(Y, env, props)
     n_boxes = props.nodes - 1
     m = props.mass_per_length
     a, b = slice(0, -1), slice(1, None)
@@ -445,13 +468,20 @@ def _band_indices(nodes: int) -> tuple[Array, Array]:
 
 
 def banded_jacobian(
-    Y: Array, old: OldLevel, env: Environment, props: CableProperties, dt: float, theta: float, top_velocity: Array
+    Y: Array,
+    old: OldLevel,
+    env: Environment,
+    props: CableProperties,
+    dt: float,
+    theta: float,
+    top_velocity: Array,
+    terms: _NodeTerms | None = None,
 ) -> Array:
     """The full 4N x 4N Jacobian in LAPACK banded storage (11 x 4N), ``ab[5 + i - j, j] = J[i, j]``."""
     n = 4 * props.nodes
     ab = np.zeros((BANDS[0] + BANDS[1] + 1, n))
     rows, cols = _band_indices(props.nodes)
-    ab[rows, cols] = box_jacobian(Y, old, env, props, dt, theta)
+    ab[rows, cols] = box_jacobian(Y, old, env, props, dt, theta, terms)
     mid = BANDS[1]
     ab[mid, 0] = 1.0  # anchor: u_0 = 0
     ab[mid, 1] = 1.0  # anchor: v_0 = 0
@@ -480,6 +510,28 @@ def residual_scale(props: CableProperties, dt: float) -> Array:
     """Row weights that turn the residual into the same units as the scaled update."""
     box = np.array([dt / props.mass_per_length, dt / props.mass_per_length, dt / _STATE_SCALE[EPS], dt])
     return np.concatenate(([1.0, 1.0], np.tile(box, props.nodes - 1), [1.0, 1.0]))
+
+
+def extrapolate(current: Array, history: list[tuple[Array, float]], dt: float) -> Array:
+    """Newton's first guess for the next level: the polynomial through the last levels, at ``dt`` ahead.
+
+    ``history`` holds up to two earlier states, each with the step that led from it to its
+    successor (oldest first). Quadratic through three levels when there are three, linear with two,
+    the current state otherwise. A quadratic guess errs by O(dt^3), which saves a Newton iteration
+    per step against the linear one on smooth motion.
+    """
+    if not history:
+        return current.copy()
+    y1, h1 = history[-1]  # y1 -> current took h1
+    if len(history) < 2:
+        return current + (dt / h1) * (current - y1)
+    y0, h0 = history[-2]  # y0 -> y1 took h0
+    # Lagrange interpolation through (t=-h1-h0, y0), (-h1, y1), (0, current), evaluated at t = dt
+    t0, t1 = -h1 - h0, -h1
+    l0 = (dt - t1) * dt / ((t0 - t1) * t0)
+    l1 = (dt - t0) * dt / ((t1 - t0) * t1)
+    l2 = (dt - t0) * (dt - t1) / (t0 * t1)
+    return l0 * y0 + l1 * y1 + l2 * current
 
 
 # --------------------------------------------------------------------------------------------
@@ -523,8 +575,7 @@ class Tether:
         self.wind = wind
         self.Y = np.array(Y0, dtype=float)
         self.time = float(time)
-        self._Y_previous: Array | None = None
-        self._dt_previous: float | None = None
+        self._history: list[tuple[Array, float]] = []  # (state, step that led to it), newest last
         self.stats = StepStats()
         self.top_gap = np.zeros(2)
         self._scale_update = np.tile(1.0 / _STATE_SCALE, self.props.nodes)
@@ -601,27 +652,26 @@ class Tether:
             self._advance(t_old, t_mid, top_velocity, correction, depth + 1)
             self._advance(t_mid, t_new, top_velocity, correction, depth + 1)
             return
-        self._Y_previous, self._dt_previous = self.Y, dt
+        self._history = [*self._history[-1:], (self.Y, dt)]
         self.Y = Y_new
         self.time = t_new
 
     def _predict(self, dt: float) -> Array:
-        if self._Y_previous is not None and self._dt_previous is not None:
-            ratio = dt / self._dt_previous
-            return self.Y + ratio * (self.Y - self._Y_previous)
-        return self.Y.copy()
+        return extrapolate(self.Y, self._history, dt)
 
     def _newton(self, dt: float, t_new: float, velocity: Array) -> Array:
         props, theta = self.props, self.sim.theta
         old = OldLevel.build(self.Y, self.environment(self.Y, self.time), props, theta)
 
-        def evaluate(z: Array) -> tuple[Array, Environment]:
+        def evaluate(z: Array) -> tuple[Array, tuple[Environment, _NodeTerms]]:
             Y = z.reshape(-1, 4)
             env = self.environment(Y, t_new)
-            return residual(Y, old, env, props, dt, theta, velocity), env
+            R, terms = residual_and_terms(Y, old, env, props, dt, theta, velocity)
+            return R, (env, terms)
 
-        def jacobian(z: Array, env: Environment) -> Array:
-            return banded_jacobian(z.reshape(-1, 4), old, env, props, dt, theta, velocity)
+        def jacobian(z: Array, context: tuple[Environment, _NodeTerms]) -> Array:
+            env, terms = context
+            return banded_jacobian(z.reshape(-1, 4), old, env, props, dt, theta, velocity, terms)
 
         try:
             z, iterations = newton_solve(

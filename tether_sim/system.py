@@ -1,0 +1,360 @@
+"""The aerostat and its tether advanced together: trim, then a monolithic implicit step.
+
+Coupling. The hull's six states ``X = (X, Z, theta, u, w, q)`` (:mod:`tether_sim.hull`) join the
+tether's ``4N`` unknowns in one Newton system per step, ``z = [Y_0 .. Y_{N-1}, X]``:
+
+* the tether's box equations and anchor rows are those of :mod:`tether_sim.cable`;
+* its two top rows make the top node move with the confluence point: the cable velocity equals
+  ``v_CT(X^{k+1})`` (Eq. 22, corrected) projected on the top node's tangent and normal;
+* six hull rows apply the same ``theta``-weighted scheme as the boxes,
+  ``(X^{k+1} - X^k)/dt = theta f(X^{k+1}, F^{k+1}) + (1 - theta) f(X^k, F^k)``, where the tether
+  force on the hull ``F = -T(eps_top) (cos phi_top, sin phi_top)`` comes from the top node itself.
+
+At ``theta = 0.5`` the whole coupled step is the trapezoidal rule in time and second order; the
+coupling adds no splitting error and no stability limit of its own. The Jacobian stays banded
+(7 sub- and 7 super-diagonals): the top rows reach six columns into the hull block and the hull
+rows reach back to the top node's angle and strain. Wind and density are sampled at the positions
+of the current iterate (as in the tether alone); their dependence on position is left out of the
+Jacobian. Positions of the tether nodes are integrated from the anchor; the integrated top drifts
+slowly from the hull's confluence point, and the top velocity is corrected by
+``gap / sim.position_correction_time``; the gap is measured every step.
+
+Trim. In the mean wind at the hull, the hull's moment about the confluence point fixes its pitch,
+the force balance the tether's top force (:func:`tether_sim.hull.trim`); the static tether is
+marched from that force down to the anchor (:func:`tether_sim.statics.static_from_top`); the hull
+then sits where the top node is, and the density (and, with a wind profile, the wind) at its
+altitude feed back into the trim, iterated to a fixed point. That state is an equilibrium of the
+coupled discrete system: the residual at t = 0 is round-off.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .atmosphere import air_density
+from .cable import (
+    BANDS as CABLE_BANDS,
+)
+from .cable import (
+    EPS,
+    PHI,
+    CableProperties,
+    Environment,
+    OldLevel,
+    StepStats,
+    banded_jacobian,
+    constitutive,
+    node_positions,
+    extrapolate,
+    residual_and_terms,
+    residual_scale,
+    sample_environment,
+)
+from .hull import HullModel, confluence_point, confluence_point_jacobian, hull_derivative, hull_jacobian, trim
+from .newton import NewtonConvergenceError, NewtonSettings, newton_solve
+from .params import Params
+from .statics import StaticShape, static_from_top
+from .telemetry import Telemetry
+from .wind import MeanWind, WindField, WindModel
+
+Array = NDArray[np.float64]
+
+BANDS = (7, 7)
+"""Bandwidths (lower, upper) of the coupled Jacobian."""
+
+HULL_STATES = 6
+_HULL_UPDATE_SCALE = np.ones(HULL_STATES)  # m, m, rad, m/s, m/s, rad/s
+
+
+class TrimError(RuntimeError):
+    """No trimmed state: the hull has no stable pitch, or the tether would run below the anchor."""
+
+
+class CoupledSolverError(RuntimeError):
+    """The coupled step failed even after subdivision; ``time_s`` and ``where`` locate it."""
+
+    def __init__(self, message: str, time_s: float, where: str) -> None:
+        super().__init__(f"{message} (t = {time_s:.6g} s, {where})")
+        self.time_s = time_s
+        self.where = where
+
+
+@dataclass(frozen=True)
+class TrimState:
+    """The trimmed aerostat and tether (ground frame, anchor at the origin, SI units)."""
+
+    hull_state: Array  # (X, Z, theta, u, w, q), at rest
+    tether: StaticShape
+    wind_speed_at_hull: float  # m/s
+    density_at_hull: float  # kg/m^3
+    alpha: float  # rad
+    iterations: int
+
+    @property
+    def pitch(self) -> float:
+        return float(self.hull_state[2])
+
+    @property
+    def tension_top(self) -> float:
+        return self.tether.tension_top
+
+    @property
+    def tension_ground(self) -> float:
+        return self.tether.tension_ground
+
+
+def solve_trim(params: Params, max_iterations: int = 60) -> TrimState:
+    """Trim in the mean wind of ``params``, with density (and wind profile) at the hull's altitude.
+
+    Raises :class:`TrimError` when the hull has no stable pitch or when the trimmed tether would
+    pass below the anchor (blown down in strong wind: the note's model has no ground).
+    """
+    model = HullModel.from_params(params)
+    props = CableProperties.from_params(params)
+    mean = MeanWind.from_params(params.wind)
+
+    def wind_on_tether(x: Array, z: Array, t: float) -> tuple[Array, Array]:
+        return np.asarray(mean.speed_at(z)), np.zeros_like(x)
+
+    height = 0.9 * props.length
+    previous = math.nan
+    for iteration in range(1, max_iterations + 1):
+        wind_speed = float(mean.speed_at(height))
+        rho = float(air_density(params.atmosphere, height))
+        hull_trim = trim(model, wind_speed, rho)
+        if not hull_trim.success:
+            raise TrimError(f"no trim at wind {wind_speed:g} m/s: {hull_trim.message}")
+        if hull_trim.tension <= props.tension_floor:
+            raise TrimError(
+                f"at wind {wind_speed:g} m/s the hull pulls the tether with only {hull_trim.tension:.3g} N "
+                f"(tension floor {props.tension_floor:g} N): nothing holds the tether up"
+            )
+        shape = static_from_top(props, hull_trim.tension, hull_trim.phi_top, wind_on_tether, top_height_guess=height)
+        top = np.array([shape.x[-1], shape.z[-1]])
+        cm = top - hull_trim.confluence_offset
+        if abs(cm[1] - height) < 1e-9 * props.length and abs(wind_speed - previous) < 1e-12:
+            break
+        previous, height = wind_speed, float(cm[1])
+    else:
+        raise TrimError(f"trim did not settle in {max_iterations} density/altitude iterations")
+    lowest = float(np.min(shape.z))
+    if lowest < -1e-6 or shape.angle_ground < 0.0:
+        raise TrimError(
+            f"blown down: at wind {wind_speed:g} m/s the trimmed tether leaves the anchor "
+            f"{math.degrees(shape.angle_ground):.2f} deg above the horizontal and runs {-lowest:.1f} m below it "
+            "(the model has no ground)"
+        )
+    hull_state = np.array([cm[0], cm[1], hull_trim.theta, 0.0, 0.0, 0.0])
+    return TrimState(hull_state, shape, wind_speed, rho, hull_trim.alpha, iteration)
+
+
+class CoupledSystem:
+    """Hull and tether stepped together (see the module docstring). Build with :meth:`at_trim`.
+
+    ``wind`` is any :class:`~tether_sim.wind.WindModel` (mean wind, gust, turbulence, a recorded
+    or streamed record); it can be replaced between steps with :meth:`set_wind`.
+    """
+
+    def __init__(self, params: Params, trim_state: TrimState, wind: WindModel) -> None:
+        self.params = params
+        self.sim = params.sim
+        self.props = CableProperties.from_params(params)
+        self.model = HullModel.from_params(params)
+        self.trim = trim_state
+        self.wind = wind
+        self._n_cable = 4 * self.props.nodes
+        self._update_scale = np.concatenate(
+            (np.tile(1.0 / np.array([1.0, 1.0, 1.0, 1.0e-3]), self.props.nodes), _HULL_UPDATE_SCALE)
+        )
+        self.stats = StepStats()
+        self.reset()
+
+    @classmethod
+    def at_trim(cls, params: Params, wind: WindModel | None = None, kind: str = "none") -> CoupledSystem:
+        """Trim (:func:`solve_trim`), then build the system; without ``wind``, the wind of ``params``
+        of the given ``kind`` ('none', 'discrete', 'turbulence') with its reference at the trimmed hull.
+        """
+        trim_state = solve_trim(params)
+        if wind is None:
+            wind = WindField.from_params(
+                params, hull_x0=float(trim_state.hull_state[0]), kind=kind, hull_z0=float(trim_state.hull_state[1])
+            )
+        return cls(params, trim_state, wind)
+
+    # -- state --------------------------------------------------------------------------------
+    def reset(self) -> None:
+        """Back to the trimmed state at time 0."""
+        self.time = 0.0
+        self.Y = self.trim.tether.Y.copy()
+        self.X = self.trim.hull_state.copy()
+        self._history: list[tuple[Array, float]] = []  # earlier [Y, X] levels and the steps from them
+        self.top_gap = np.zeros(2)
+        self.top_gap_max = 0.0
+
+    def set_wind(self, wind: WindModel) -> None:
+        self.wind = wind
+
+    # -- inputs at a level --------------------------------------------------------------------
+    def _tether_environment(self, Y: Array, t: float) -> Environment:
+        x, z = node_positions(Y, self.props)
+        return sample_environment(x, z, t, self.wind.velocity_on_tether, self.props.atmosphere)
+
+    def _hull_inputs(self, X: Array, t: float) -> tuple[Array, float]:
+        wx, wz = self.wind.velocity(np.array([X[0]]), np.array([X[1]]), t)
+        rho = float(air_density(self.params.atmosphere, X[1]))
+        return np.array([float(wx[0]), float(wz[0])]), rho
+
+    def _tether_force(self, Y_top: Array) -> tuple[Array, float, float]:
+        law = constitutive(np.array([Y_top[EPS]]), self.props)
+        c, s = math.cos(Y_top[PHI]), math.sin(Y_top[PHI])
+        return -float(law.T[0]) * np.array([c, s]), float(law.T[0]), float(law.dT[0])
+
+    # -- stepping -----------------------------------------------------------------------------
+    def step(self, dt: float | None = None) -> None:
+        """Advance by ``dt`` (default ``sim.dt``), halving on failure up to ``sim.max_subdivisions``.
+
+        Raises :class:`CoupledSolverError`; the state is then unchanged.
+        """
+        dt = self.sim.dt if dt is None else float(dt)
+        if not (dt > 0.0 and math.isfinite(dt)):
+            raise ValueError(f"dt = {dt!r} s: expected a positive finite step")
+        cp, _ = confluence_point(self.X, self.model)
+        x, z = node_positions(self.Y, self.props)
+        self.top_gap = cp - np.array([x[-1], z[-1]])
+        self.top_gap_max = max(self.top_gap_max, float(np.hypot(*self.top_gap)))
+        correction = self.top_gap / self.sim.position_correction_time
+        saved = (self.Y.copy(), self.X.copy(), self.time, list(self._history))
+        try:
+            self._advance(self.time, self.time + dt, correction, 0)
+        except CoupledSolverError:
+            self.Y, self.X, self.time, self._history = saved
+            raise
+        self.stats.steps += 1
+
+    def _advance(self, t_old: float, t_new: float, correction: Array, depth: int) -> None:
+        try:
+            Y, X = self._newton(t_old, t_new, correction)
+        except CoupledSolverError:
+            if depth >= self.sim.max_subdivisions:
+                raise
+            self.stats.subdivisions += 1
+            t_mid = 0.5 * (t_old + t_new)
+            self._advance(t_old, t_mid, correction, depth + 1)
+            self._advance(t_mid, t_new, correction, depth + 1)
+            return
+        self._history = [*self._history[-1:], (np.concatenate((self.Y.ravel(), self.X)), t_new - t_old)]
+        self.Y, self.X, self.time = Y, X, t_new
+
+    def _predict(self, dt: float) -> Array:
+        return extrapolate(np.concatenate((self.Y.ravel(), self.X)), self._history, dt)
+
+    def _newton(self, t_old: float, t_new: float, correction: Array) -> tuple[Array, Array]:
+        props, model, theta = self.props, self.model, self.sim.theta
+        dt = t_new - t_old
+        n = self._n_cable
+        old = OldLevel.build(self.Y, self._tether_environment(self.Y, t_old), props, theta)
+        wind_old, rho_old = self._hull_inputs(self.X, t_old)
+        force_old, _, _ = self._tether_force(self.Y[-1])
+        f_old = hull_derivative(self.X, wind_old, rho_old, force_old, model)
+        X_old = self.X
+
+        def evaluate(zv: Array) -> tuple[Array, tuple]:
+            Y, X = zv[:n].reshape(-1, 4), zv[n:]
+            env = self._tether_environment(Y, t_new)
+            _, v_ct = confluence_point(X, model)
+            velocity = v_ct + correction
+            R_cable, terms = residual_and_terms(Y, old, env, props, dt, theta, velocity)
+            wind, rho = self._hull_inputs(X, t_new)
+            force, tension, dtension = self._tether_force(Y[-1])
+            f_new = hull_derivative(X, wind, rho, force, model)
+            R_hull = (X - X_old) / dt - theta * f_new - (1.0 - theta) * f_old
+            return np.concatenate((R_cable, R_hull)), (env, terms, velocity, wind, rho, force, tension, dtension)
+
+        def jacobian(zv: Array, context: tuple) -> Array:
+            env, terms, velocity, wind, rho, force, tension, dtension = context
+            Y, X = zv[:n].reshape(-1, 4), zv[n:]
+            ab = np.zeros((BANDS[0] + BANDS[1] + 1, n + HULL_STATES))
+            shift = BANDS[1] - CABLE_BANDS[1]
+            ab[shift : shift + sum(CABLE_BANDS) + 1, :n] = banded_jacobian(Y, old, env, props, dt, theta, velocity, terms)
+
+            def put(row: int, col: int, value: float) -> None:
+                ab[BANDS[1] + row - col, col] += value
+
+            # top rows: u_top - v_CT . t_top = 0, v_top - v_CT . n_top = 0 (v_CT depends on the hull)
+            phi = Y[-1, PHI]
+            c, s = math.cos(phi), math.sin(phi)
+            _, jv = confluence_point_jacobian(X, model)
+            for k in range(HULL_STATES):
+                put(n - 2, n + k, -(c * jv[0, k] + s * jv[1, k]))
+                put(n - 1, n + k, -(-s * jv[0, k] + c * jv[1, k]))
+            # hull rows: I/dt - theta df/dX, and -theta df/dF dF/d(phi_top, eps_top)
+            jac = hull_jacobian(X, wind, rho, force, model)
+            dforce_dphi = tension * np.array([s, -c])
+            dforce_deps = -dtension * np.array([c, s])
+            for i in range(HULL_STATES):
+                for k in range(HULL_STATES):
+                    put(n + i, n + k, (1.0 / dt if i == k else 0.0) - theta * jac.state[i, k])
+                put(n + i, n - 2, -theta * float(jac.force[i] @ dforce_dphi))
+                put(n + i, n - 1, -theta * float(jac.force[i] @ dforce_deps))
+            return ab
+
+        r_scale = np.concatenate((residual_scale(props, dt), np.full(HULL_STATES, dt)))
+        try:
+            zv, iterations = newton_solve(
+                evaluate,
+                jacobian,
+                self._predict(dt),
+                r_scale,
+                self._update_scale,
+                BANDS,
+                NewtonSettings(self.sim.newton_tolerance, self.sim.newton_max_iterations),
+            )
+        except NewtonConvergenceError as failure:
+            where = f"tether node {failure.index // 4}" if failure.index < n else f"hull state {failure.index - n}"
+            raise CoupledSolverError("coupled Newton iteration did not converge", t_new, where) from None
+        self.stats.newton_iterations += iterations
+        return zv[:n].reshape(-1, 4), zv[n:].copy()
+
+    # -- observation --------------------------------------------------------------------------
+    def telemetry(self) -> Telemetry:
+        """Everything the simulator reports now (see :class:`~tether_sim.telemetry.Telemetry`)."""
+        X, Y = self.X, self.Y
+        model = self.model
+        cp, _ = confluence_point(X, model)
+        x, z = node_positions(Y, self.props)
+        tensions = constitutive(Y[:, EPS], self.props).T
+        wind_hull, _ = self._hull_inputs(X, self.time)
+        wa_x, wa_z = self.wind.velocity(np.array([0.0]), np.array([0.0]), self.time)
+        from .hull import air_data, body_to_ground
+
+        vx, vz = body_to_ground(X[2], X[3], X[4])
+        alpha = float(air_data(X, wind_hull)[0])
+        top, bottom = Y[-1], Y[0]
+        return Telemetry(
+            time_s=self.time,
+            hull_position_m=(float(X[0]), float(X[1])),
+            pitch_rad=float(X[2]),
+            hull_velocity_mps=(float(vx), float(vz)),
+            pitch_rate_radps=float(X[5]),
+            body_velocity_mps=(float(X[3]), float(X[4])),
+            alpha_deg=math.degrees(alpha),
+            confluence_point_m=(float(cp[0]), float(cp[1])),
+            tether_force_on_hull_N=(
+                -float(tensions[-1]) * math.cos(top[PHI]),
+                -float(tensions[-1]) * math.sin(top[PHI]),
+            ),
+            tether_force_on_anchor_N=(
+                float(tensions[0]) * math.cos(bottom[PHI]),
+                float(tensions[0]) * math.sin(bottom[PHI]),
+            ),
+            tension_top_N=float(tensions[-1]),
+            tension_ground_N=float(tensions[0]),
+            node_positions_m=np.column_stack((x, z)),
+            node_tensions_N=tensions,
+            wind_at_hull_mps=(float(wind_hull[0]), float(wind_hull[1])),
+            wind_at_anchor_mps=(float(wa_x[0]), float(wa_z[0])),
+        )
