@@ -48,8 +48,8 @@ from .cable import (
     StepStats,
     banded_jacobian,
     constitutive,
-    node_positions,
     extrapolate,
+    node_positions,
     residual_and_terms,
     residual_scale,
     sample_environment,
@@ -122,7 +122,9 @@ def solve_trim(params: Params, max_iterations: int = 60) -> TrimState:
 
     height = 0.9 * props.length
     previous = math.nan
-    for iteration in range(1, max_iterations + 1):
+    iterations = 0
+    for _ in range(max_iterations):
+        iterations += 1
         wind_speed = float(mean.speed_at(height))
         rho = float(air_density(params.atmosphere, height))
         hull_trim = trim(model, wind_speed, rho)
@@ -149,7 +151,7 @@ def solve_trim(params: Params, max_iterations: int = 60) -> TrimState:
             "(the model has no ground)"
         )
     hull_state = np.array([cm[0], cm[1], hull_trim.theta, 0.0, 0.0, 0.0])
-    return TrimState(hull_state, shape, wind_speed, rho, hull_trim.alpha, iteration)
+    return TrimState(hull_state, shape, wind_speed, rho, hull_trim.alpha, iterations)
 
 
 class CoupledSystem:
@@ -279,7 +281,8 @@ class CoupledSystem:
             Y, X = zv[:n].reshape(-1, 4), zv[n:]
             ab = np.zeros((BANDS[0] + BANDS[1] + 1, n + HULL_STATES))
             shift = BANDS[1] - CABLE_BANDS[1]
-            ab[shift : shift + sum(CABLE_BANDS) + 1, :n] = banded_jacobian(Y, old, env, props, dt, theta, velocity, terms)
+            cable_part = banded_jacobian(Y, old, env, props, dt, theta, velocity, terms)
+            ab[shift : shift + sum(CABLE_BANDS) + 1, :n] = cable_part
 
             def put(row: int, col: int, value: float) -> None:
                 ab[BANDS[1] + row - col, col] += value
