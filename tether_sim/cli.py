@@ -9,16 +9,21 @@ A bad argument or parameter exits with status 2 and one line saying why; a run t
 from __future__ import annotations
 
 import argparse
+import csv
 import json
 import math
+import os
 import sys
 from collections.abc import Sequence
+from pathlib import Path
 from typing import Any
 
 from .cable import CableSolverError
-from .params import ParameterError, Params, flatten, load_params, parameter_specs
+from .params import ParameterError, Params, flatten, load_params, parameter_specs, with_overrides
 from .scenarios import PrescribedMotion, run_prescribed_motion, static_cable
 from .statics import StaticsError
+from .studies import GroundClearanceError
+from .system import CoupledSolverError, TrimError
 
 PROG = "tether-sim"
 
@@ -93,6 +98,8 @@ def build_parser() -> argparse.ArgumentParser:
     _add_common(cable)
     cable.set_defaults(handler=_cmd_cable)
 
+    _add_study_commands(commands)
+
     table = commands.add_parser(
         "params",
         help="print every parameter with its unit, value, allowed range and meaning (Markdown)",
@@ -101,6 +108,90 @@ def build_parser() -> argparse.ArgumentParser:
     _add_common(table)
     table.set_defaults(handler=_cmd_params)
     return parser
+
+
+def _add_study_commands(commands: Any) -> None:
+    """trim, discrete, turbulence, table3, figures: the coupled aerostat-tether model."""
+    trim = commands.add_parser(
+        "trim",
+        help="trimmed aerostat and tether in a steady wind",
+        description=(
+            "Trim in the mean wind: pitch from the moment about the confluence point, tether top force from the "
+            "force balance, static tether to the anchor, density at the hull's altitude iterated to a fixed point. "
+            "Prints pitch_deg, alpha_deg, tension_top_N, tension_ground_N, tether_angle_top_deg, altitude_m "
+            "(mass centre above the anchor) and downwind_offset_m."
+        ),
+    )
+    trim.add_argument("--wind", type=_finite, metavar="U", help="mean wind speed (m/s); default: wind.speed")
+    trim.add_argument("--json", action="store_true", help="print JSON only")
+    _add_common(trim)
+    trim.set_defaults(handler=_cmd_trim)
+
+    discrete = commands.add_parser(
+        "discrete",
+        help="one-cosine discrete gust from trim (the note's Fig. 2)",
+        description=(
+            "Run the coupled model from trim through a one-cosine vertical gust (positive: up-gust) whose onset "
+            "is defined at the hull (--gust-start). Writes DIR/timeseries.csv, DIR/summary.json and DIR/fig2.png. "
+            "Defaults: the note's reference gust, from the config (20 m/s wind, 4.11 m/s, 131.2 m, 50 s)."
+        ),
+    )
+    discrete.add_argument("--wind", type=_finite, metavar="U", help="mean wind (m/s); default: wind.speed")
+    discrete.add_argument("--gust-speed", type=_finite, metavar="UDE", help="peak gust speed (m/s, + up)")
+    discrete.add_argument("--gust-length", type=_finite, metavar="H", help="gust length (m)")
+    discrete.add_argument("--gust-start", type=_finite, metavar="T0", help="onset of the gust at the hull (s)")
+    discrete.add_argument("--duration", type=_finite, default=50.0, metavar="T", help="run length (s); default 50")
+    discrete.add_argument("--out", metavar="DIR", required=True, help="output directory (created)")
+    _add_common(discrete)
+    discrete.set_defaults(handler=_cmd_discrete)
+
+    turbulence = commands.add_parser(
+        "turbulence",
+        help="von Karman turbulence run(s) from trim (the note's Table 3 statistics)",
+        description=(
+            "Run the coupled model in frozen von Karman vertical turbulence (Veers' method on the run's harmonic "
+            "grid). Writes DIR/summary.json (gust_sigma_simulated_mps, tension_top_mean_N, tension_top_std_N, "
+            "tension_top_max_N, tension_top_min_N, tension_ground_mean_N, tension_ground_std_N, ...), "
+            "DIR/timeseries.csv and DIR/turbulence.png. With --seeds N, runs seeds K .. K+N-1 and adds the mean "
+            "and spread of each statistic across seeds (DIR/seed_K/ holds each run)."
+        ),
+    )
+    turbulence.add_argument("--wind", type=_finite, metavar="U", help="mean wind (m/s); default: wind.speed")
+    turbulence.add_argument("--sigma", type=_finite, metavar="S", help="target gust intensity (m/s)")
+    turbulence.add_argument("--duration", type=_finite, metavar="T", help="run length (s); default turbulence.duration")
+    turbulence.add_argument("--seed", type=int, metavar="K", help="random seed; default turbulence.seed")
+    turbulence.add_argument("--seeds", type=int, default=1, metavar="N", help="ensemble of N seeds (default 1)")
+    turbulence.add_argument("--out", metavar="DIR", required=True, help="output directory (created)")
+    _add_common(turbulence)
+    turbulence.set_defaults(handler=_cmd_turbulence)
+
+    table3 = commands.add_parser(
+        "table3",
+        help="the note's 24 turbulence conditions in parallel, compared with the published rows",
+        description=(
+            "All 24 conditions of the note's Table 3 (sigma_w 0.9-4.1 m/s x mean wind 12.5-32.5 m/s, 4.1 not at "
+            "12.5), one process per core. Writes DIR/table3.csv, DIR/table3.json and DIR/table3.png."
+        ),
+    )
+    table3.add_argument("--out", metavar="DIR", required=True, help="output directory (created)")
+    table3.add_argument("--duration", type=_finite, default=3600.0, metavar="T", help="run length (s); default 3600")
+    table3.add_argument("--jobs", type=int, metavar="N", help="parallel processes; default: the number of cores")
+    _add_common(table3)
+    table3.set_defaults(handler=_cmd_table3)
+
+    figures = commands.add_parser(
+        "figures",
+        help="the note's Figs. 2, 3 (gust length sweep) and 4 (tether modulus sweep) as PNG and CSV",
+        description=(
+            "Fig. 2: the reference gust. Fig. 3: the gust length swept from 0.5 to 8 hull lengths. Fig. 4: the "
+            "tether modulus swept from 1 to 25 GPa. PNGs with the CSV data behind each in DIR."
+        ),
+    )
+    figures.add_argument("--out", metavar="DIR", required=True, help="output directory (created)")
+    figures.add_argument("--duration", type=_finite, default=50.0, metavar="T", help="run length (s); default 50")
+    figures.add_argument("--jobs", type=int, metavar="N", help="parallel processes; default: the number of cores")
+    _add_common(figures)
+    figures.set_defaults(handler=_cmd_figures)
 
 
 def _load(args: argparse.Namespace) -> Params:
@@ -166,6 +257,168 @@ def _cmd_cable(args: argparse.Namespace) -> dict[str, Any]:
     return summary
 
 
+def _study_params(args: argparse.Namespace, **mapping: str) -> Params:
+    """Parameters with the command's options (``option name -> parameter key``) laid over them."""
+    params = _load(args)
+    overrides = {
+        key: getattr(args, option) for option, key in mapping.items() if getattr(args, option, None) is not None
+    }
+    return with_overrides(params, overrides) if overrides else params
+
+
+def _out_dir(path: str) -> Path:
+    out = Path(path)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise UsageError(f"--out {path}: cannot create the directory ({exc.strerror})") from None
+    return out
+
+
+def _write_csv(path: Path, result: Any) -> None:
+    with open(path, "w", newline="", encoding="utf-8") as stream:
+        writer = csv.writer(stream)
+        writer.writerow(list(result.columns))
+        for row in result.rows():
+            writer.writerow([f"{v:.10g}" for v in row])
+
+
+def _write_json(path: Path, data: Any) -> None:
+    path.write_text(json.dumps(data, indent=2) + "\n", encoding="utf-8")
+
+
+def _cmd_trim(args: argparse.Namespace) -> dict[str, Any]:
+    from .studies import trim_summary
+
+    params = _study_params(args, wind="wind.speed")
+    return trim_summary(params)
+
+
+def _cmd_discrete(args: argparse.Namespace) -> dict[str, Any]:
+    from .plots import plot_discrete
+    from .studies import run_discrete
+
+    params = _study_params(
+        args, wind="wind.speed", gust_speed="gust.speed", gust_length="gust.length", gust_start="gust.start"
+    )
+    if not 0.0 < args.duration <= 1.0e6:
+        raise UsageError(f"--duration {args.duration:g}: expected a number of seconds in (0, 1e6]")
+    out = _out_dir(args.out)
+    result = run_discrete(params, args.duration, progress=_progress_printer("discrete"))
+    _write_csv(out / "timeseries.csv", result)
+    _write_json(out / "summary.json", result.summary)
+    plot_discrete(result, out / "fig2.png")
+    return result.summary
+
+
+def _cmd_turbulence(args: argparse.Namespace) -> dict[str, Any]:
+    from .plots import plot_turbulence
+    from .studies import ensemble_summary, run_turbulence, turbulence_params
+
+    base = _study_params(args)
+    wind = base.wind.speed if args.wind is None else args.wind
+    sigma = base.turbulence.sigma if args.sigma is None else args.sigma
+    duration = base.turbulence.duration if args.duration is None else args.duration
+    seed = base.turbulence.seed if args.seed is None else args.seed
+    if args.seeds < 1:
+        raise UsageError(f"--seeds {args.seeds}: expected a number of runs >= 1")
+    out = _out_dir(args.out)
+    summaries = []
+    for k in range(args.seeds):
+        params = turbulence_params(base, wind, sigma, duration, seed + k)
+        run_dir = out if args.seeds == 1 else _out_dir(str(out / f"seed_{seed + k}"))
+        result = run_turbulence(params, progress=_progress_printer(f"turbulence seed {seed + k}"))
+        _write_csv(run_dir / "timeseries.csv", result)
+        _write_json(run_dir / "summary.json", result.summary)
+        plot_turbulence(result, run_dir / "turbulence.png")
+        summaries.append(result.summary)
+    if args.seeds == 1:
+        return summaries[0]
+    ensemble = {"runs": summaries, "ensemble": ensemble_summary(summaries)}
+    _write_json(out / "summary.json", ensemble)
+    return ensemble["ensemble"]
+
+
+def _cmd_table3(args: argparse.Namespace) -> dict[str, Any]:
+    from .plots import plot_table3
+    from .studies import TABLE3_PUBLISHED, run_table3
+
+    params = _load(args)
+    if not 0.0 < args.duration <= 1.0e6:
+        raise UsageError(f"--duration {args.duration:g}: expected a number of seconds in (0, 1e6]")
+    if args.jobs is not None and args.jobs < 1:
+        raise UsageError(f"--jobs {args.jobs}: expected at least 1")
+    out = _out_dir(args.out)
+
+    def progress(done: int, total: int, elapsed: float) -> None:
+        eta = elapsed / done * (total - done)
+        bar = "#" * int(30 * done / total)
+        print(f"\rtable3 [{bar:30s}] {done}/{total} runs, {elapsed:6.0f} s, ~{eta:5.0f} s left",
+              end="\n" if done == total else "", file=sys.stderr, flush=True)
+
+    rows = run_table3(params, args.duration, args.jobs, progress)
+    columns = ["gust_sigma_target_mps", "wind_mps", "gust_sigma_simulated_mps", "tension_top_mean_N",
+               "tension_top_std_N", "published_gust_sigma_simulated_mps", "published_tension_top_mean_N",
+               "published_tension_top_std_N", "tension_top_trim_N", "tension_top_max_N", "tension_top_min_N",
+               "tension_ground_mean_N", "tension_ground_std_N", "wall_time_s", "error"]
+    for row in rows:
+        published = TABLE3_PUBLISHED.get((row["gust_sigma_target_mps"], row["wind_mps"]))
+        if published:
+            row["published_gust_sigma_simulated_mps"], row["published_tension_top_mean_N"], row[
+                "published_tension_top_std_N"] = published
+    with open(out / "table3.csv", "w", newline="", encoding="utf-8") as stream:
+        writer = csv.DictWriter(stream, fieldnames=columns, extrasaction="ignore")
+        writer.writeheader()
+        writer.writerows(rows)
+    _write_json(out / "table3.json", rows)
+    plot_table3(rows, out / "table3.png")
+    return {"rows": len(rows), "failed": sum("error" in r for r in rows), "out": str(out)}
+
+
+def _cmd_figures(args: argparse.Namespace) -> dict[str, Any]:
+    from .plots import plot_discrete, plot_peaks, plot_sweep
+    from .studies import run_discrete_sweep
+
+    params = _load(args)
+    out = _out_dir(args.out)
+    hull_length = params.hull.length
+    lengths = [f * hull_length for f in (0.5, 1.0, 1.5, 2.0, 3.0, 4.0, 5.0, 6.0, 8.0)]
+    moduli = [1e9, 2e9, 4e9, 8e9, 16.3e9, 25e9]
+    jobs = args.jobs or os.cpu_count() or 1
+    reference = run_discrete_sweep(params, "gust.length", [params.gust.length], args.duration, 1)[0]
+    _write_csv(out / "fig2_timeseries.csv", reference)
+    plot_discrete(reference, out / "fig2.png")
+    summary: dict[str, Any] = {"fig2": {k: reference.summary[k] for k in ("tension_top_trim_N", "tension_top_max_N",
+                                                                          "tension_top_min_N", "time_of_max_s")}}
+    for name, key, values, label, scale, unit, log_x in (
+        ("fig3", "gust.length", lengths, "gust length H", 1.0, "m", False),
+        ("fig4", "tether.elastic_modulus", moduli, "tether modulus E", 1e-9, "GPa", True),
+    ):
+        results = run_discrete_sweep(params, key, values, args.duration, jobs)
+        labels = [f"{label} = {v * scale:g} {unit}" for v in values]
+        plot_sweep(results, labels, out / f"{name}.png", f"Tether reaction, reference gust, {label} varied")
+        peaks = [r.summary["tension_top_max_N"] for r in results]
+        trims = [r.summary["tension_top_trim_N"] for r in results]
+        plot_peaks([v * scale for v in values], peaks, trims, out / f"{name}_peaks.png", f"{label} ({unit})",
+                   f"Peak tether reaction against {label}", log_x)
+        with open(out / f"{name}.csv", "w", newline="", encoding="utf-8") as stream:
+            writer = csv.writer(stream)
+            writer.writerow(["t_s", *[f"tension_top_N[{key}={v:g}]" for v in values]])
+            for i, t in enumerate(results[0].columns["t_s"]):
+                writer.writerow([f"{t:.6g}", *[f"{r.columns['tension_top_N'][i]:.8g}" for r in results]])
+        with open(out / f"{name}_peaks.csv", "w", newline="", encoding="utf-8") as stream:
+            writer = csv.writer(stream)
+            writer.writerow([key, "tension_top_trim_N", "tension_top_max_N", "tension_top_min_N", "time_of_max_s"])
+            for v, r in zip(values, results, strict=True):
+                s = r.summary
+                writer.writerow([f"{v:g}", s["tension_top_trim_N"], s["tension_top_max_N"], s["tension_top_min_N"],
+                                 s["time_of_max_s"]])
+        summary[name] = [{key: v, "tension_top_max_N": p, "tension_top_trim_N": tr}
+                         for v, p, tr in zip(values, peaks, trims, strict=True)]
+    _write_json(out / "figures.json", summary)
+    return summary
+
+
 def parameter_table(params: Params) -> str:
     """The parameter table in Markdown: name, unit, value in ``params``, allowed values, meaning."""
     values = flatten({name: getattr(params, name) for name in params.__dataclass_fields__})
@@ -220,7 +473,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     except (UsageError, ParameterError) as exc:
         print(f"{PROG}: error: {exc}", file=sys.stderr)
         return 2
-    except (StaticsError, CableSolverError, ValueError) as exc:
+    except (StaticsError, CableSolverError, CoupledSolverError, TrimError, GroundClearanceError, ValueError) as exc:
         print(f"{PROG}: error: {exc}", file=sys.stderr)
         return 1
     if summary is not None:
