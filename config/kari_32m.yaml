@@ -16,7 +16,7 @@
       tension_floor: 10.0           # N, slack regularisation: smallest tension (see README)
       slack_axial_stiffness_ratio: 0.05   # slack regularisation: axial resistance to shortening when slack
     sim:
-      dt: 0.05                      # s
+      dt: 0.1                       # s (converged: see README)
       theta: 0.52                   # box-scheme time weighting (0.5 = centred)
       newton_tolerance: 1.0e-6        # scaled update and residual; Newton converges quadratically, so the state is good to ~1e-12
       newton_max_iterations: 10

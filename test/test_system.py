@@ -1,0 +1,139 @@
+"""The coupled aerostat and tether: trim, equilibrium, sign conventions end to end, coupling accuracy."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from tether_sim.params import load_params, with_overrides
+from tether_sim.studies import run_discrete, run_turbulence, turbulence_params
+from tether_sim.system import CoupledSystem, TrimError, solve_trim
+
+
+def test_zero_wind_trim_is_net_lift_on_a_vertical_tether() -> None:
+    """No wind: the tether pulls with the hull's net lift (B - W) g, hanging straight down."""
+    params = load_params(overrides={"wind.speed": 0.0})
+    trim = solve_trim(params)
+    net_lift = (params.hull.buoyancy - params.hull.weight) * params.environment.gravity
+    assert trim.tension_top == pytest.approx(net_lift, rel=1e-12)
+    # the anchor carries the net lift less the tether's weight
+    weight = params.tether.mass_per_length * params.tether.length * params.environment.gravity
+    assert trim.tension_ground == pytest.approx(net_lift - weight, rel=1e-9)
+    assert trim.tether.angle_top == pytest.approx(math.pi / 2, abs=1e-12)
+    assert np.max(np.abs(trim.tether.x)) < 1e-9
+
+
+def test_trim_is_an_equilibrium_of_the_coupled_step() -> None:
+    """A run with no gust stays at trim: top tension drift below 0.5 % over 200 s (measured ~1e-11)."""
+    params = load_params()
+    system = CoupledSystem.at_trim(params)
+    drift = 0.0
+    while system.time < 200.0 - 1e-9:
+        system.step()
+        drift = max(drift, abs(system.telemetry().tension_top_N / system.trim.tension_top - 1.0))
+    assert drift < 5e-3
+    assert drift < 1e-8  # the trim is the discrete equilibrium, not merely close to it
+    assert system.stats.subdivisions == 0
+
+
+def test_trim_tracks_the_wind() -> None:
+    """Stronger wind: more drag, the hull is blown downwind and down, the tether pulls harder."""
+    trims = [solve_trim(load_params(overrides={"wind.speed": u})) for u in (5.0, 12.5, 20.0)]
+    tensions = [t.tension_top for t in trims]
+    offsets = [t.hull_state[0] for t in trims]
+    heights = [t.hull_state[1] for t in trims]
+    assert tensions == sorted(tensions)
+    assert offsets == sorted(offsets)
+    assert heights == sorted(heights, reverse=True)
+
+
+def test_blown_down_tether_is_refused_clearly() -> None:
+    """A hull that cannot hold its tether above the anchor is reported, not returned through the ground."""
+    # the note-trim preset flies low (a near-zero trim angle makes little lift): at 40 m/s its tether
+    # would leave the anchor downwards
+    preset = Path(__file__).resolve().parent.parent / "config" / "kari_32m_note_trim.yaml"
+    with pytest.raises(TrimError, match=r"blown down: at wind 40 m/s .* below it"):
+        solve_trim(load_params(preset, {"wind.speed": 40.0}))
+
+
+@pytest.mark.parametrize("sign", [1.0, -1.0])
+def test_an_up_gust_raises_the_angle_of_attack(sign: float) -> None:
+    """Sign conventions end to end: an up-gust (positive gust.speed) raises alpha at the hull, a down-gust
+    lowers it, first of all while the gust builds up over the hull."""
+    params = load_params(overrides={"gust.speed": sign * 4.11, "gust.start": 2.0})
+    result = run_discrete(params, duration=4.0)
+    c = result.columns
+    alpha_trim = result.summary["alpha_trim_deg"]
+    rising = (c["t_s"] > 2.0) & (c["t_s"] <= 4.0)  # the first half of the 6.56 s passage
+    assert np.all(sign * (c["alpha_deg"][rising] - alpha_trim) > 0.0)
+    assert sign * (c["gust_w_mps"][rising][-1]) > 0.0
+
+
+def _peak_and_series(dt: float, theta: float) -> tuple[float, np.ndarray]:
+    params = load_params(overrides={"sim.dt": dt, "sim.theta": theta, "sim.newton_tolerance": 1e-10})
+    result = run_discrete(params, duration=20.0)
+    c = result.columns
+    every = round(1.0 / dt)
+    return result.summary["tension_top_max_N"], c["tension_top_N"][::every]
+
+
+def test_coupling_is_second_order_at_theta_half() -> None:
+    """Successive step halvings on the reference gust (theta = 0.5): differences fall by 4.
+
+    The monolithic step is the trapezoidal rule for hull and tether together, so the observed order
+    must be 2 (measured 2.0); the bound [1.7, 2.3] leaves room for the next term at these steps.
+    """
+    series = [_peak_and_series(dt, 0.5)[1] for dt in (0.2, 0.1, 0.05)]
+    coarse = np.max(np.abs(series[0] - series[1]))
+    fine = np.max(np.abs(series[1] - series[2]))
+    order = math.log2(coarse / fine)
+    assert 1.7 < order < 2.3, order
+
+
+def test_halving_the_default_step_changes_the_gust_peak_by_less_than_one_percent() -> None:
+    params = load_params()
+    peak, _ = _peak_and_series(params.sim.dt, params.sim.theta)
+    peak_half, _ = _peak_and_series(params.sim.dt / 2, params.sim.theta)
+    assert abs(peak / peak_half - 1.0) < 0.01
+
+
+def test_stable_at_the_default_step() -> None:
+    """After the reference gust the free oscillation decays: no growth over 150 s at the default step."""
+    result = run_discrete(load_params(), duration=150.0)
+    c = result.columns
+    t, tension = c["t_s"], c["tension_top_N"]
+    trim = result.summary["tension_top_trim_N"]
+    early = np.max(np.abs(tension[(t > 12.0) & (t < 30.0)] - trim))
+    late = np.max(np.abs(tension[t > 130.0] - trim))
+    assert late < early
+    assert result.summary["step_subdivisions"] == 0
+
+
+def test_turbulence_runs_are_reproducible_bit_for_bit() -> None:
+    base = load_params()
+    a = run_turbulence(turbulence_params(base, 17.5, 0.9, 30.0, 7))
+    b = run_turbulence(turbulence_params(base, 17.5, 0.9, 30.0, 7))
+    c = run_turbulence(turbulence_params(base, 17.5, 0.9, 30.0, 8))
+    for key in ("tension_top_N", "z_m", "pitch_deg", "gust_w_mps"):
+        assert np.array_equal(a.columns[key], b.columns[key])
+    assert not np.array_equal(a.columns["tension_top_N"], c.columns["tension_top_N"])
+
+
+def test_top_node_follows_the_confluence_point_for_an_hour() -> None:
+    """A 3600 s turbulence run (sigma 2.5 m/s at 20 m/s): the integrated top node stays within 0.1 m."""
+    params = turbulence_params(load_params(), 20.0, 2.5, 3600.0, 1)
+    result = run_turbulence(params)
+    assert result.summary["top_gap_max_m"] < 0.1
+    assert result.summary["tension_top_std_N"] > 0.0
+
+
+def test_gusts_on_the_hull_only_switch() -> None:
+    """With wind.gusts_on_tether false the tether sees only the mean wind: a different (smaller-drag-change)
+    response, while the hull's own gust is the same."""
+    on = run_discrete(load_params(), duration=12.0)
+    off = run_discrete(with_overrides(load_params(), {"wind.gusts_on_tether": False}), duration=12.0)
+    assert np.array_equal(on.columns["gust_w_mps"], off.columns["gust_w_mps"])
+    assert not np.allclose(on.columns["tension_top_N"], off.columns["tension_top_N"])
