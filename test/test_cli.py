@@ -72,3 +72,74 @@ def test_help_explains_every_command() -> None:
     cable = _run("cable", "--help")
     for word in ("--top", "--heave", "--surge", "--duration", "--set", "--config", "top_position_error_max_m"):
         assert word in cable.stdout
+
+
+def test_trim_json_contract() -> None:
+    result = _run("trim", "--wind", "20", "--json")
+    assert result.returncode == 0, result.stderr
+    summary = json.loads(result.stdout)
+    for key in ("pitch_deg", "alpha_deg", "tension_top_N", "tension_ground_N", "tether_angle_top_deg",
+                "altitude_m", "downwind_offset_m"):
+        assert isinstance(summary[key], float), key
+    assert summary["tension_top_N"] > summary["tension_ground_N"] > 0.0
+
+
+def test_discrete_writes_series_summary_and_figure(tmp_path) -> None:
+    out = tmp_path / "gust"
+    result = _run("discrete", "--duration", "12", "--gust-start", "2", "--out", str(out))
+    assert result.returncode == 0, result.stderr
+    header = (out / "timeseries.csv").read_text().splitlines()[0].split(",")
+    for column in ("t_s", "x_m", "z_m", "pitch_deg", "u_mps", "w_mps", "q_degps", "alpha_deg", "tension_top_N",
+                   "tension_ground_N", "gust_w_mps"):
+        assert column in header
+    summary = json.loads((out / "summary.json").read_text())
+    for key in ("tension_top_trim_N", "tension_top_max_N", "tension_top_min_N", "time_of_max_s"):
+        assert isinstance(summary[key], float)
+    assert summary["tension_top_max_N"] > summary["tension_top_trim_N"] > summary["tension_top_min_N"]
+    assert (out / "fig2.png").stat().st_size > 10_000
+
+
+def test_turbulence_ensemble(tmp_path) -> None:
+    out = tmp_path / "turb"
+    result = _run("turbulence", "--wind", "17.5", "--sigma", "0.9", "--duration", "20", "--seed", "3",
+                  "--seeds", "2", "--out", str(out))
+    assert result.returncode == 0, result.stderr
+    summary = json.loads((out / "summary.json").read_text())
+    assert [run["seed"] for run in summary["runs"]] == [3, 4]
+    for key in ("gust_sigma_simulated_mps", "tension_top_mean_N", "tension_top_std_N", "tension_top_max_N",
+                "tension_top_min_N", "tension_ground_mean_N", "tension_ground_std_N"):
+        assert key in summary["runs"][0]
+        assert set(summary["ensemble"][key]) == {"mean", "std_across_seeds", "min", "max"}
+    assert (out / "seed_3" / "turbulence.png").exists()
+
+
+def test_table3_and_figures_run_short(tmp_path) -> None:
+    """The study commands end to end on short runs (the real ones take minutes: see the README)."""
+    result = _run("table3", "--duration", "4", "--jobs", "2", "--out", str(tmp_path / "t3"))
+    assert result.returncode == 0, result.stderr
+    rows = (tmp_path / "t3" / "table3.csv").read_text().splitlines()
+    assert rows[0].startswith("gust_sigma_target_mps,wind_mps,gust_sigma_simulated_mps,tension_top_mean_N,"
+                              "tension_top_std_N")
+    assert len(rows) == 1 + 24
+    assert (tmp_path / "t3" / "table3.png").exists()
+    result = _run("figures", "--duration", "3", "--jobs", "2", "--out", str(tmp_path / "figs"))
+    assert result.returncode == 0, result.stderr
+    for name in ("fig2.png", "fig3.png", "fig4.png", "fig3.csv", "fig4.csv", "fig3_peaks.csv", "fig4_peaks.csv"):
+        assert (tmp_path / "figs" / name).exists(), name
+
+
+@pytest.mark.parametrize(
+    ("args", "fragment"),
+    [
+        (["discrete", "--duration", "-1", "--out", "/tmp/x"], "--duration -1"),
+        (["discrete", "--gust-length", "0", "--out", "/tmp/x"], "gust.length = 0.0: expected a number in (0"),
+        (["turbulence", "--sigma", "-1", "--out", "/tmp/x"], "turbulence.sigma = -1.0"),
+        (["turbulence", "--seeds", "0", "--out", "/tmp/x"], "--seeds 0"),
+        (["table3", "--jobs", "0", "--out", "/tmp/x"], "--jobs 0"),
+        (["trim", "--wind", "500"], "wind.speed = 500.0: expected a number in [0, 80]"),
+    ],
+)
+def test_study_commands_reject_bad_values(args: list[str], fragment: str) -> None:
+    result = _run(*args)
+    assert result.returncode == 2, result.stderr
+    assert fragment in result.stderr.splitlines()[-1]

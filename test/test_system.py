@@ -72,21 +72,25 @@ def test_an_up_gust_raises_the_angle_of_attack(sign: float) -> None:
     assert sign * (c["gust_w_mps"][rising][-1]) > 0.0
 
 
-def _peak_and_series(dt: float, theta: float) -> tuple[float, np.ndarray]:
-    params = load_params(overrides={"sim.dt": dt, "sim.theta": theta, "sim.newton_tolerance": 1e-10})
-    result = run_discrete(params, duration=20.0)
+def _peak_and_series(dt: float, theta: float, nodes: int | None = None) -> tuple[float, np.ndarray]:
+    overrides = {"sim.dt": dt, "sim.theta": theta, "sim.newton_tolerance": 1e-10}
+    if nodes is not None:
+        overrides["tether.nodes"] = nodes
+    result = run_discrete(load_params(overrides=overrides), duration=30.0)
     c = result.columns
-    every = round(1.0 / dt)
-    return result.summary["tension_top_max_N"], c["tension_top_N"][::every]
+    seconds = np.arange(0.0, 30.0 + 1e-9, 1.0)
+    return result.summary["tension_top_max_N"], np.interp(seconds, c["t_s"], c["tension_top_N"])
 
 
 def test_coupling_is_second_order_at_theta_half() -> None:
-    """Successive step halvings on the reference gust (theta = 0.5): differences fall by 4.
+    """Successive halvings of dt and ds on the reference gust (theta = 0.5): differences fall by 4.
 
     The monolithic step is the trapezoidal rule for hull and tether together, so the observed order
-    must be 2 (measured 2.0); the bound [1.7, 2.3] leaves room for the next term at these steps.
+    must be 2. Space is refined with time, keeping the tether's Courant numbers fixed: refining dt
+    alone leaves its unresolved axial modes outside the asymptotic range. Measured 2.20 (README,
+    bench/convergence_coupled.py); the bound [1.7, 2.3] allows for the next term.
     """
-    series = [_peak_and_series(dt, 0.5)[1] for dt in (0.2, 0.1, 0.05)]
+    series = [_peak_and_series(dt, 0.5, nodes)[1] for dt, nodes in ((0.2, 51), (0.1, 101), (0.05, 201))]
     coarse = np.max(np.abs(series[0] - series[1]))
     fine = np.max(np.abs(series[1] - series[2]))
     order = math.log2(coarse / fine)
