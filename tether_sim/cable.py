@@ -7,11 +7,11 @@ frame (x downwind, z up, origin at the anchor). It is described along its *unstr
 - ``u``, ``v`` (m/s): velocity of the cable material along the local tangent ``t = (cos phi, sin phi)``
   and normal ``n = (-sin phi, cos phi)`` (the tangent turned by +90 degrees, so dt/dphi = n);
 - ``phi`` (rad): inclination of the tangent above the horizontal;
-- ``eps`` (-): axial strain; tension ``T(eps)``, see :func:`tension`.
+- ``eps`` (-): axial strain; tension ``T(eps)`` and axial force ``N(eps)``, see :func:`constitutive`.
 
 The equations ``M(Y) dY/dt + K(Y) dY/ds + F(Y) = 0`` (per unit unstretched length) are
 
-    m (u_t - v phi_t) - T_s         + w sin(phi) + D_t = 0     (tangential momentum, Eq. 1)
+    m (u_t - v phi_t) - N_s         + w sin(phi) + D_t = 0     (tangential momentum, Eq. 1)
     m (v_t + u phi_t) - T phi_s     + w cos(phi) + D_n = 0     (normal momentum, Eq. 2)
     eps_t - u_s + v phi_s                              = 0     (compatibility, Eq. 3)
     (1+eps) phi_t - v_s - u phi_s                      = 0     (compatibility, Eq. 4, sign corrected)
@@ -19,6 +19,7 @@ The equations ``M(Y) dY/dt + K(Y) dY/ds + F(Y) = 0`` (per unit unstretched lengt
 with ``w = m g`` and drag ``D_t = c_t rho u_r|u_r| (1+eps)``, ``D_n = c_n rho v_r|v_r| (1+eps)``, where
 ``u_r``, ``v_r`` are the cable velocity relative to the air projected on ``t`` and ``n``. Eq. 4 carries
 ``+u phi_s``: the note prints ``-u phi_s``, which a curved cable in rigid translation violates.
+``N = T = EA eps`` for a taut tether; a slack one is regularised (:func:`constitutive`).
 
 Discretisation (the note's Eq. 10, off-centred in time by ``theta``). Box ``j`` spans nodes ``a = j``
 and ``b = j + 1`` and the time levels ``k`` (old) and ``k+1`` (new). Its four equations are

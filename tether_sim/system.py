@@ -54,7 +54,16 @@ from .cable import (
     residual_scale,
     sample_environment,
 )
-from .hull import HullModel, confluence_point, confluence_point_jacobian, hull_derivative, hull_jacobian, trim
+from .hull import (
+    HullModel,
+    air_data,
+    body_to_ground,
+    confluence_point,
+    confluence_point_jacobian,
+    hull_derivative,
+    hull_jacobian,
+    trim,
+)
 from .newton import NewtonConvergenceError, NewtonSettings, newton_solve
 from .params import Params
 from .statics import StaticShape, static_from_top
@@ -332,8 +341,6 @@ class CoupledSystem:
         tensions = constitutive(Y[:, EPS], self.props).T
         wind_hull, _ = self._hull_inputs(X, self.time)
         wa_x, wa_z = self.wind.velocity(np.array([0.0]), np.array([0.0]), self.time)
-        from .hull import air_data, body_to_ground
-
         vx, vz = body_to_ground(X[2], X[3], X[4])
         alpha = float(air_data(X, wind_hull)[0])
         top, bottom = Y[-1], Y[0]
