@@ -15,6 +15,7 @@
       nodes: 51
       tension_floor: 10.0           # N, slack regularisation: smallest tension (see README)
       slack_axial_stiffness_ratio: 0.05   # slack regularisation: axial resistance to shortening when slack
+      breaking_load: 60000.0        # N, assumed rating (the note gives none): ~300 MPa on the 15.8 mm section
     sim:
       dt: 0.1                       # s (converged: see README)
       theta: 0.52                   # box-scheme time weighting (0.5 = centred)
@@ -22,6 +23,7 @@
       newton_max_iterations: 10
       max_subdivisions: 8
       position_correction_time: 5.0 # s
+      below_anchor: fail            # fail | warn: a tether through the ground stops the run
     environment:
       gravity: 9.80665              # m/s^2
     atmosphere:

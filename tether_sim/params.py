@@ -135,6 +135,14 @@ class TetherParams:
         lo=0.0,
         hi=1.0,
     )
+    breaking_load: float = _spec(
+        "N",
+        "tension above which the simulator reports an ERROR on /diagnostics (rated breaking load; an "
+        "assumption, the note gives none)",
+        lo=0.0,
+        lo_open=True,
+        hi=1.0e8,
+    )
 
 
 @dataclass(frozen=True)
@@ -167,6 +175,12 @@ class SimParams:
         lo=0.0,
         lo_open=True,
         hi=1.0e4,
+    )
+    below_anchor: str = _spec(
+        "-",
+        "what a run does when the tether passes below the anchor (the note's model has no ground): "
+        "'fail' (stop with a clear error) or 'warn' (report when and how deep, carry on as the note's model would)",
+        choices=("fail", "warn"),
     )
 
 

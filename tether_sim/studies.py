@@ -9,6 +9,7 @@ from __future__ import annotations
 import math
 import os
 import time
+import warnings
 from collections.abc import Callable, Iterable, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
@@ -94,7 +95,9 @@ class RunResult:
 
 def _record(system: CoupledSystem, wind: WindField, duration: float,
             progress: Callable[[float], None] | None = None,
-            telemetry_sink: Callable[[Telemetry], None] | None = None) -> dict[str, Array]:
+            telemetry_sink: Callable[[Telemetry], None] | None = None) -> tuple[dict[str, Array], dict[str, Any]]:
+    """Step ``system`` for ``duration`` seconds, recording every step; also returns the ground report
+    (how often, when first and how deep the tether went below the anchor, with ``sim.below_anchor: warn``)."""
     dt = system.sim.dt
     n_steps = max(1, math.ceil(duration / dt - 1e-9))
     out = {name: np.empty(n_steps + 1) for name in TIMESERIES_COLUMNS}
@@ -130,18 +133,30 @@ def _record(system: CoupledSystem, wind: WindField, duration: float,
             out[name][i] = value
         lowest = float(np.min(tel.node_positions_m[1:, 1]))
         if lowest < 0.0:
-            raise GroundClearanceError(
+            message = (
                 f"at t = {tel.time_s:.2f} s the tether runs {-lowest:.2f} m below the anchor "
                 "(blown down; the model has no ground)"
             )
+            if system.sim.below_anchor == "fail":
+                raise GroundClearanceError(message)
+            if not ground["events"]:
+                warnings.warn(message + "; carrying on (sim.below_anchor: warn)", stacklevel=2)
+            ground["events"] += 1
+            ground["first_s"] = min(ground["first_s"], tel.time_s)
+            ground["deepest_m"] = max(ground["deepest_m"], -lowest)
 
+    ground = {"events": 0, "first_s": math.inf, "deepest_m": 0.0}
     store(0)
     for k in range(1, n_steps + 1):
         system.step(min(k * dt, duration) - system.time)
         store(k)
         if progress is not None and (k % 200 == 0 or k == n_steps):
             progress(k / n_steps)
-    return out
+    return out, {
+        "below_anchor_steps": ground["events"],
+        "below_anchor_first_s": ground["first_s"] if ground["events"] else None,
+        "below_anchor_deepest_m": ground["deepest_m"],
+    }
 
 
 def _trim_summary(system: CoupledSystem) -> dict[str, float]:
@@ -186,7 +201,7 @@ def run_discrete(
     wind = system.wind
     assert isinstance(wind, WindField)
     started = time.perf_counter()
-    columns = _record(system, wind, duration, progress, telemetry_sink)
+    columns, ground = _record(system, wind, duration, progress, telemetry_sink)
     tension = columns["tension_top_N"]
     i_max, i_min = int(np.argmax(tension)), int(np.argmin(tension))
     summary = {
@@ -205,6 +220,7 @@ def run_discrete(
         "tension_ground_min_N": float(np.min(columns["tension_ground_N"])),
         "alpha_max_deg": float(np.max(columns["alpha_deg"])),
         "top_gap_max_m": float(np.max(columns["top_gap_m"])),
+        **ground,
         **_solver_summary(system, started),
     }
     x, z = node_positions(system.Y, system.props)
@@ -241,7 +257,7 @@ def run_turbulence(
     wind = system.wind
     assert isinstance(wind, WindField) and wind.turbulence is not None
     started = time.perf_counter()
-    columns = _record(system, wind, duration, progress, telemetry_sink)
+    columns, ground = _record(system, wind, duration, progress, telemetry_sink)
     top, ground = columns["tension_top_N"], columns["tension_ground_N"]
     series = wind.turbulence.vertical
     summary = {
@@ -262,6 +278,7 @@ def run_turbulence(
         "tension_ground_max_N": float(np.max(ground)),
         "tension_ground_min_N": float(np.min(ground)),
         "top_gap_max_m": float(np.max(columns["top_gap_m"])),
+        **ground,
         **_solver_summary(system, started),
     }
     x, z = node_positions(system.Y, system.props)
@@ -308,7 +325,7 @@ def _table3_worker(args: tuple[Params, float, float, float, int]) -> dict[str, A
     keep = ("gust_sigma_target_mps", "wind_mps", "gust_sigma_simulated_mps", "tension_top_mean_N",
             "tension_top_std_N", "tension_top_max_N", "tension_top_min_N", "tension_ground_mean_N",
             "tension_ground_std_N", "tension_top_trim_N", "pitch_trim_deg", "altitude_trim_m", "wall_time_s",
-            "top_gap_max_m")
+            "top_gap_max_m", "below_anchor_steps", "below_anchor_first_s", "below_anchor_deepest_m")
     return {key: result.summary[key] for key in keep}
 
 
