@@ -12,11 +12,13 @@
 #             (2) a CG only slightly below the CB - the CG is 4.0 m below the axis, which is what keeps
 #             the hull pitch-stable in calm air (a tether pulling from above the CB would otherwise
 #             capsize it: needs cg_below > (B - W)/W * 5.60 m = 2.6 m).
-#   REPRODUCES (hull-only trim, density at a quick-statics altitude; python -m tether_sim.hull this file):
+#   REPRODUCES (the coupled trim system.solve_trim: hull trim, box-scheme static tether, density at
+#             the hull's altitude; python -m tether_sim.calibration this file):
 #             U = 12.5 / 17.5 / 22.5 / 27.5 / 32.5 m/s: +1.4 / -4.5 / -3.5 / -1.3 / +4.3 % against the
 #             mean of the note's 0.9 and 2.5 m/s rows; trim 0.3-0.8 deg; zero-wind pitch +3.1 deg.
 #             At 32.5 m/s the hull flies at about 180 m and the tether leaves the anchor almost
-#             horizontally (about 1 deg): expect ground-clearance warnings in turbulence.
+#             horizontally (0.46 deg), at the edge of blow-down: ct_below 5 cm higher (-5.65) and
+#             solve_trim refuses the trim as blown down. Expect ground-clearance warnings in turbulence.
 #   WHY THE NOTE MAY HAVE HAD IT: Eq. 18 prints the tether's axial-force lever arm as
 #             (r_CT^z - r_CM^x) instead of (r_CT^z - r_CM^z). With axial positions measured aft of the
 #             nose (r_CM^x = 14.40 m), a real confluence point 6.39 m below the axis (0.94 m under the

@@ -1,4 +1,6 @@
-"""The hull model: frames, aerodynamics, equations of motion, lever arms, trim and calibration.
+"""The hull model: frames, aerodynamics, equations of motion, lever arms and trim.
+
+The calibration against the note's mean reactions is tested in test_calibration.py.
 
 Each test states the physics it guards and why its tolerance is what it is. Double precision gives
 about 1e-16 relative; loads here are up to ~2e4 N and moments ~1e6 N m, so "exact" identities are
@@ -259,23 +261,6 @@ def test_shipped_mass_centres_follow_cg_and_cb(path):
     hp = load_params(path).hull
     # the configuration stores them rounded to the centimetre
     assert hm.mass_centre(hp) == pytest.approx((hp.cm_aft, hp.cm_below), abs=0.005)
-
-
-def test_note_trim_preset_reproduces_the_published_means(preset_params):
-    rows = hm.calibration_study(preset_params)
-    assert [r.wind_speed for r in rows] == list(hm.NOTE_WINDS)
-    # The preset is tuned to within 5 % of the mean of the note's two rows; this guards it against
-    # changes elsewhere (coefficients, atmosphere, the quick statics used to place it in the density).
-    for r in rows:
-        assert abs(r.residual) < 0.05, r
-        assert -1.0 < r.theta_deg < 1.0
-
-
-def test_default_geometry_overshoots_the_published_means(params):
-    # The reason the preset exists (reference.md): a real bridle trims high and pulls far too hard.
-    rows = hm.calibration_study(params, winds=(12.5, 32.5))
-    assert all(r.residual > 0.2 for r in rows)
-    assert all(r.theta_deg > 3.0 for r in rows)
 
 
 # ---------------------------------------------------------------------------------------------

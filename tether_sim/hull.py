@@ -2,7 +2,8 @@
 
 ROS-free and pure: every function takes the hull state and its inputs and returns numbers; the
 coupled step (system.py) owns time. The derivation, the axes and every sign are written out in
-``docs/hull_derivation.md``; the names below follow it.
+``docs/hull_derivation.md``; the names below follow it. The calibration of the geometry against
+the note's mean tether reactions is :mod:`tether_sim.calibration` (it uses the coupled trim).
 
 Frames (the project's conventions):
 
@@ -24,8 +25,7 @@ body-axis vectors from the mass centre: ``(-(aft - cm_aft), below - cm_below)``.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from dataclasses import replace as dataclasses_replace
 from typing import Any, NamedTuple
 
@@ -33,37 +33,22 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import brentq
 
-from .atmosphere import air_density
-from .params import AeroParams, HullParams, ParameterError, Params, TetherParams, load_params, with_overrides
+from .params import AeroParams, HullParams, ParameterError, Params
 
 __all__ = [
-    "NOTE_MEAN_REACTIONS",
-    "NOTE_WINDS",
-    "PLAUSIBLE_BOX",
-    "CalibrationRow",
-    "GeometryStudy",
     "HullJacobian",
     "HullModel",
     "HullTrim",
     "aero_coefficients",
     "air_data",
     "body_to_ground",
-    "calibration_study",
     "confluence_point",
     "confluence_point_jacobian",
-    "confluence_sweep",
-    "format_study",
-    "format_sweep",
     "hull_derivative",
     "hull_jacobian",
-    "implied_pitch_windows",
     "mass_centre",
     "pitch_balance",
-    "plausible_geometry_search",
-    "published_mean_reaction",
-    "study_geometry",
     "trim",
-    "trim_at_altitude",
     "zero_wind_pitch",
 ]
 
@@ -605,374 +590,3 @@ def pitch_balance(model: HullModel, theta: float, wind_speed: float, rho: float)
         u, rho, theta, alpha, tension, phi, np.array([-sum_x, -sum_z]), offset, slope / (2 * h), True,
         "force balance at the given pitch", moment,
     )
-
-
-# ---------------------------------------------------------------------------------------------
-# Calibration against the note's mean tether reactions (reference.md, Table 3)
-# ---------------------------------------------------------------------------------------------
-
-NOTE_WINDS: tuple[float, ...] = (12.5, 17.5, 22.5, 27.5, 32.5)
-#: Mean tether reaction at the hull (N), Table 3: (sigma_w = 0.9 row, sigma_w = 2.5 row) per mean wind.
-NOTE_MEAN_REACTIONS: dict[float, tuple[float, float]] = {
-    12.5: (4591.7, 4520.6),
-    17.5: (5065.6, 4993.7),
-    22.5: (5733.3, 5409.3),
-    27.5: (6760.5, 6433.0),
-    32.5: (7989.3, 7783.8),
-}
-
-
-def published_mean_reaction(wind_speed: float) -> float:
-    """The note's mean tether reaction (N) at ``wind_speed``: the average of its 0.9 and 2.5 m/s rows."""
-    a, b = NOTE_MEAN_REACTIONS[wind_speed]
-    return 0.5 * (a + b)
-
-
-def _tether_rise(
-    tether: TetherParams,
-    density: Callable[[NDArray[np.float64]], NDArray[np.float64]],
-    gravity: float,
-    tension: float,
-    phi_top: float,
-    wind_speed: float,
-    heights: NDArray[np.float64],
-) -> tuple[NDArray[np.float64], float]:
-    """Quick static tether from the top down (weight and mean-wind drag; RK4 in s), for the study.
-
-    A rough stand-in for statics.py, good enough to place the hull in the density field:
-    ``dT/ds = w sin(phi) - D_t``, ``T dphi/ds = w cos(phi) + D_n`` with the drags of model.md section 1
-    at the local density (taken at ``heights``, the node heights of the previous pass). Returns the
-    node heights relative to the anchor (top node last) and the tangent angle at the anchor (rad).
-    """
-    n = heights.size - 1
-    ds = tether.length / n
-    ea = tether.elastic_modulus * math.pi * tether.diameter**2 / 4.0
-    wc = tether.mass_per_length * gravity
-    d = tether.diameter
-    ref_t = math.pi * d if tether.drag_tangential_reference == "perimeter" else d
-    ref_n = d if tether.drag_normal_reference == "diameter" else math.pi * d
-    rho_nodes = density(heights)
-    kt = 0.5 * ref_t * tether.drag_tangential * wind_speed**2
-    kn = 0.5 * ref_n * tether.drag_normal * wind_speed**2
-
-    def rhs(t: float, p: float, rho: float) -> tuple[float, float, float]:
-        t = max(t, 1e-6 * ea)
-        e = t / ea
-        cp, sp = math.cos(p), math.sin(p)
-        dt = wc * sp - rho * kt * cp * abs(cp) * (1.0 + e)
-        dp = (wc * cp + rho * kn * sp * abs(sp) * (1.0 + e)) / t
-        return dt, dp, (1.0 + e) * sp
-
-    drop = np.zeros(n + 1)  # height of each node below the top node
-    t, p = tension, phi_top
-    for k in range(n, 0, -1):  # integrate downwards: ds < 0
-        r1, r0 = float(rho_nodes[k]), float(rho_nodes[k - 1])
-        rm = 0.5 * (r1 + r0)
-        a = rhs(t, p, r1)
-        b = rhs(t - 0.5 * ds * a[0], p - 0.5 * ds * a[1], rm)
-        cc = rhs(t - 0.5 * ds * b[0], p - 0.5 * ds * b[1], rm)
-        e = rhs(t - ds * cc[0], p - ds * cc[1], r0)
-        t -= ds * (a[0] + 2 * b[0] + 2 * cc[0] + e[0]) / 6.0
-        p -= ds * (a[1] + 2 * b[1] + 2 * cc[1] + e[1]) / 6.0
-        drop[k - 1] = drop[k] + ds * (a[2] + 2 * b[2] + 2 * cc[2] + e[2]) / 6.0
-    rise = drop[0]
-    return rise - drop, p
-
-
-@dataclass(frozen=True)
-class CalibrationRow:
-    """One mean wind of the calibration study (angles in deg, forces in N, heights in m)."""
-
-    wind_speed: float
-    height: float  #: mass-centre height above the anchor (quick tether statics)
-    density: float
-    theta_deg: float
-    tension: float
-    phi_top_deg: float
-    anchor_angle_deg: float  #: tether angle at the anchor (negative: it dips below the anchor)
-    published: float
-    residual: float  #: tension / published - 1
-    alpha_held: bool = False  #: the trim lies outside the trusted alpha range (coefficients held)
-
-    @property
-    def residual_percent(self) -> float:
-        return 100.0 * self.residual
-
-
-def trim_at_altitude(
-    params: Params,
-    wind_speed: float,
-    *,
-    theta: float | None = None,
-    nodes: int = 60,
-    tolerance: float = 0.05,
-    max_iterations: int = 60,
-) -> tuple[HullTrim, float, float]:
-    """Trim with the density at an estimated hull height (a fixed point of trim and quick tether statics).
-
-    Returns ``(trim, height of the mass centre above the anchor (m), tether angle at the anchor (rad))``.
-    Uniform mean wind; the density follows ``params.atmosphere``. With ``theta`` (rad) the hull is
-    held at that pitch (:func:`pitch_balance`) instead of trimmed. A study tool: the lead's coupled
-    trim (statics.py) supersedes it.
-    """
-    model = HullModel.from_params(params)
-
-    def density(h: NDArray[np.float64]) -> NDArray[np.float64]:
-        return air_density(params.atmosphere, h)
-
-    def solve(rho: float) -> HullTrim:
-        return trim(model, wind_speed, rho) if theta is None else pitch_balance(model, theta, wind_speed, rho)
-
-    heights = np.linspace(0.0, 0.97 * params.tether.length, nodes + 1)
-    height_cm = heights[-1]
-    result = solve(float(density(np.array(height_cm))))
-    anchor_angle = math.nan
-    for _ in range(max_iterations):
-        if not result.success:
-            break
-        heights, anchor_angle = _tether_rise(
-            params.tether, density, params.environment.gravity, result.tension, result.phi_top, wind_speed, heights
-        )
-        new_height = heights[-1] - result.confluence_offset[1]
-        result = solve(float(density(np.array(new_height))))
-        if abs(new_height - height_cm) < tolerance:
-            height_cm = new_height
-            break
-        height_cm = new_height
-    return result, float(height_cm), anchor_angle
-
-
-def calibration_study(params: Params, winds: Sequence[float] = NOTE_WINDS) -> list[CalibrationRow]:
-    """Trimmed top tension against the note's mean reactions, one row per mean wind."""
-    rows = []
-    lo, hi = params.aero.alpha_min, params.aero.alpha_max
-    for u in winds:
-        tr, h, anchor = trim_at_altitude(params, u)
-        pub = published_mean_reaction(u)
-        alpha = math.degrees(tr.alpha)  # NaN (failed trim) compares False: not flagged as held
-        rows.append(
-            CalibrationRow(
-                u, h, tr.density, math.degrees(tr.theta), tr.tension, math.degrees(tr.phi_top),
-                math.degrees(anchor), pub, tr.tension / pub - 1.0, alpha < lo or alpha > hi,
-            )
-        )
-    return rows
-
-
-def implied_pitch_windows(
-    params: Params,
-    winds: Sequence[float] = NOTE_WINDS,
-    *,
-    tolerance: float = 0.05,
-    pitch_deg: Sequence[float] | None = None,
-) -> list[tuple[float, float, float, float]]:
-    """Which pitch reproduces each published mean: ``(U, lowest, highest, best)`` in deg, per wind.
-
-    The hull is held at each pitch of ``pitch_deg`` (ascending; default -3 to 3 deg in steps of
-    0.05; force balance, density at the quick-statics height); the window is the highest contiguous band of pitch where
-    ``|T/T_pub - 1| < tolerance`` (a second band at negative pitch, where down-force presses the hull
-    towards the ground, is left out), ``best`` the pitch of least miss in it. Independent of the
-    geometry except through the small CT offset used for the height: what ANY geometry must trim at.
-    """
-    if pitch_deg is None:
-        pitch_deg = [round(0.05 * k, 2) for k in range(-60, 61)]
-    out = []
-    for u in winds:
-        pub = published_mean_reaction(u)
-        miss = np.array([trim_at_altitude(params, u, theta=math.radians(a))[0].tension / pub - 1.0 for a in pitch_deg])
-        ok = np.abs(miss) < tolerance
-        if not ok.any():
-            out.append((u, math.nan, math.nan, math.nan))
-            continue
-        hi = int(np.nonzero(ok)[0][-1])
-        lo = hi
-        while lo > 0 and ok[lo - 1]:
-            lo -= 1
-        best = lo + int(np.argmin(np.abs(miss[lo : hi + 1])))
-        out.append((u, pitch_deg[lo], pitch_deg[hi], pitch_deg[best]))
-    return out
-
-
-@dataclass(frozen=True)
-class GeometryStudy:
-    """A hull geometry (the ``hull.*`` keys that differ from the base) and its calibration rows."""
-
-    label: str
-    overrides: Mapping[str, float]
-    zero_wind_pitch_deg: float
-    rows: list[CalibrationRow] = field(default_factory=list)
-
-    @property
-    def max_abs_residual(self) -> float:
-        return max(abs(r.residual) for r in self.rows)
-
-
-def study_geometry(params: Params, label: str, overrides: Mapping[str, float] | None = None) -> GeometryStudy:
-    """Calibration rows of ``params`` with ``hull.*`` overrides; the mass centre follows CG and CB.
-
-    Overrides name the keys without the section (``{'ct_below': 7.0}``). If they move the CG or CB
-    and do not give ``cm_aft``/``cm_below``, the mass centre is recomputed with :func:`mass_centre`.
-    """
-    overrides = dict(overrides or {})
-    p = with_overrides(params, {f"hull.{k}": v for k, v in overrides.items()})
-    moves_mass = any(k.startswith(("cg_", "cb_")) or k in ("weight", "mass") for k in overrides)
-    if moves_mass and "cm_aft" not in overrides and "cm_below" not in overrides:
-        cm_aft, cm_below = mass_centre(p.hull)
-        p = with_overrides(p, {"hull.cm_aft": cm_aft, "hull.cm_below": cm_below})
-    model = HullModel.from_params(p)
-    return GeometryStudy(label, overrides, math.degrees(zero_wind_pitch(model)), calibration_study(p))
-
-
-#: The plausible box of docs/hull_derivation.md section 10 (m from the nose; L = 32.8 m, R = 5.45 m).
-PLAUSIBLE_BOX: dict[str, tuple[float, ...]] = {
-    "cb_aft": (13.78, 14.10, 14.43, 14.76),  # 0.42, 0.43, 0.44, 0.45 L: volume centroid
-    "cg_offset_aft": (-1.5, -0.75, 0.0, 0.75, 1.5),  # CG axially within +-1.5 m of the CB
-    "cg_below": (0.5, 1.0, 1.5, 2.0),  # slightly below the CB (on the axis)
-    "ct_offset_forward": tuple(0.25 * k for k in range(17)),  # CT 0-4 m forward of the CB
-    "ct_below": (6.0, 7.0, 8.0, 9.0, 10.0, 11.0),  # 0.55-5.55 m below the envelope bottom
-}
-
-
-def plausible_geometry_search(
-    params: Params,
-    *,
-    box: Mapping[str, Sequence[float]] = PLAUSIBLE_BOX,
-    max_zero_wind_pitch_deg: float = 3.0,
-    heights: Mapping[float, float] | None = None,
-    keep: int = 10,
-) -> list[tuple[float, dict[str, float], float]]:
-    """Grid search of the plausible box for the smallest max |residual| against the note's means.
-
-    Fast screening: the density is fixed per wind at ``heights`` (m above the anchor; default: the
-    heights the plausible geometries fly at, about 880-780 m); re-check the winner with
-    :func:`study_geometry`. Geometries whose calm-air pitch exceeds ``max_zero_wind_pitch_deg``
-    (or that have no stable calm-air trim) are rejected. Returns the best ``keep`` as
-    ``(max |residual|, hull overrides, zero-wind pitch in deg)``.
-    """
-    heights = dict(heights or {12.5: 880.0, 17.5: 830.0, 22.5: 805.0, 27.5: 790.0, 32.5: 780.0})
-    rho = {u: float(air_density(params.atmosphere, np.array(h))) for u, h in heights.items()}
-    found = []
-    for cb in box["cb_aft"]:
-        for dg in box["cg_offset_aft"]:
-            for bg in box["cg_below"]:
-                for dt in box["ct_offset_forward"]:
-                    for bt in box["ct_below"]:
-                        geo = {"cb_aft": cb, "cb_below": 0.0, "cg_aft": cb + dg, "cg_below": bg, "ct_aft": cb - dt,
-                               "ct_below": bt}
-                        hp = dataclasses_replace(params.hull, **geo)
-                        cm_aft, cm_below = mass_centre(hp)
-                        hp = dataclasses_replace(hp, cm_aft=cm_aft, cm_below=cm_below)
-                        model = HullModel.from_sections(hp, params.aero, params.environment.gravity)
-                        pitch = math.degrees(zero_wind_pitch(model))
-                        if abs(pitch) > max_zero_wind_pitch_deg:
-                            continue
-                        worst = 0.0
-                        for u, r in rho.items():
-                            tr = trim(model, u, r)
-                            miss = abs(tr.tension / published_mean_reaction(u) - 1.0) if tr.success else math.inf
-                            worst = max(worst, miss)
-                        found.append((worst, {k: round(v, 4) for k, v in geo.items()}, pitch))
-    found.sort(key=lambda item: item[0])
-    return found[:keep]
-
-
-def format_study(study: GeometryStudy) -> str:
-    """A Markdown table of one geometry's calibration rows."""
-    head = (
-        f"**{study.label}** — zero-wind pitch {study.zero_wind_pitch_deg:+.2f} deg, "
-        f"max |residual| {100 * study.max_abs_residual:.1f} %\n\n"
-        "| U (m/s) | h_CM (m) | rho (kg/m^3) | theta = alpha (deg) | phi_top (deg) | phi_anchor (deg) "
-        "| T_top (N) | published (N) | residual (%) |\n|---|---|---|---|---|---|---|---|---|\n"
-    )
-    lines = [
-        f"| {r.wind_speed:g} | {r.height:.0f} | {r.density:.4f} | {r.theta_deg:.2f}{'*' if r.alpha_held else ''} "
-        f"| {r.phi_top_deg:.1f} "
-        f"| {r.anchor_angle_deg:.1f} | {r.tension:.0f} | {r.published:.0f} | {r.residual_percent:+.1f} |"
-        for r in study.rows
-    ]
-    return head + "\n".join(lines) + "\n"
-
-
-def confluence_sweep(
-    params: Params, ct_forward_of_cb: Sequence[float], ct_below: Sequence[float]
-) -> list[GeometryStudy]:
-    """Calibration rows as the confluence point moves (the other positions as in ``params``).
-
-    ``ct_forward_of_cb``: m forward of the CB; ``ct_below``: m below the axis (negative: above).
-    """
-    return [
-        study_geometry(params, f"CT {f:g} m fwd of CB, {b:g} m below axis", {"ct_aft": params.hull.cb_aft - f,
-                                                                           "ct_below": b})
-        for f in ct_forward_of_cb
-        for b in ct_below
-    ]
-
-
-def format_sweep(studies: Sequence[GeometryStudy]) -> str:
-    """A compact Markdown table of a :func:`confluence_sweep`: trim angle and residual per wind."""
-    winds = [r.wind_speed for r in studies[0].rows]
-    head = (
-        "| ct_aft (m) | ct_below (m) | calm-air pitch (deg) | "
-        + " | ".join(f"theta @{u:g}" for u in winds)
-        + " | "
-        + " | ".join(f"T/T_pub-1 @{u:g} (%)" for u in winds)
-        + " |\n|"
-        + "---|" * (3 + 2 * len(winds))
-        + "\n"
-    )
-    lines = []
-    for st in studies:
-        pitch = st.zero_wind_pitch_deg
-        pitch_text = f"{pitch:+.1f}" if abs(pitch) < 90.0 else f"{pitch:+.0f} (capsizes)"
-        lines.append(
-            f"| {st.overrides['ct_aft']:.2f} | {st.overrides['ct_below']:.2f} | {pitch_text} | "
-            + " | ".join(
-                (f"{r.theta_deg:.2f}" + ("*" if r.alpha_held else "")) if math.isfinite(r.theta_deg) else "no trim"
-                for r in st.rows
-            )
-            + " | "
-            + " | ".join(f"{r.residual_percent:+.0f}" if math.isfinite(r.residual) else "-" for r in st.rows)
-            + " |"
-        )
-    note = "\n\\* trim outside the trusted alpha range: coefficients held at their end values\n"
-    return head + "\n".join(lines) + "\n" + (note if any(r.alpha_held for st in studies for r in st.rows) else "")
-
-
-#: The confluence-point positions of the sweep in docs/hull_derivation.md (m forward of the CB; m below the axis).
-SWEEP_FORWARD: tuple[float, ...] = (0.0, 2.0, 3.75)
-SWEEP_BELOW: tuple[float, ...] = (11.0, 8.0, 6.0, 3.0, 0.0, -3.0, -5.6)
-
-
-def main(argv: Sequence[str] | None = None) -> int:
-    """Print the calibration study of docs/hull_derivation.md.
-
-    ``python -m tether_sim.hull [--search] [--windows] [--sweep] [preset.yaml ...]``: the shipped
-    default, then each preset; ``--search`` adds the plausible-box search, ``--windows`` the pitch
-    each published mean implies, ``--sweep`` the confluence-point sweep.
-    """
-    import sys
-
-    args = list(sys.argv[1:] if argv is None else argv)
-    base = load_params()
-    if "--search" in args:
-        print("Plausible-box search (fixed density per wind), best first:\n")
-        for worst, geo, pitch in plausible_geometry_search(base, keep=5):
-            print(f"  max |residual| {100 * worst:6.1f} %  calm-air pitch {pitch:+.2f} deg  {geo}")
-        print()
-    if "--windows" in args:
-        print("Pitch that reproduces each published mean within 5 % (hull held at that pitch):\n")
-        print("| U (m/s) | lowest (deg) | highest (deg) | best (deg) |\n|---|---|---|---|")
-        for u, lo, hi, best in implied_pitch_windows(base):
-            print(f"| {u:g} | {lo:.2f} | {hi:.2f} | {best:.2f} |")
-        print()
-    if "--sweep" in args:
-        print("Confluence-point sweep (CG, CB as shipped):\n")
-        print(format_sweep(confluence_sweep(base, SWEEP_FORWARD, SWEEP_BELOW)))
-    print(format_study(study_geometry(base, "shipped default (config/kari_32m.yaml)", {})))
-    for path in (a for a in args if not a.startswith("--")):
-        print(format_study(study_geometry(load_params(path), f"preset {path}", {})))
-    return 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())

@@ -380,3 +380,60 @@ def run_discrete_sweep(
         return [_discrete_worker(task) for task in tasks]
     with ProcessPoolExecutor(max_workers=jobs) as pool:
         return list(pool.map(_discrete_worker, tasks))
+
+
+# --------------------------------------------------------------------------------------------
+# Linear stability of the trimmed state
+# --------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Mode:
+    """One eigenmode of the linearised coupled step: growth rate (1/s; > 0 grows) and frequency (Hz)."""
+
+    growth_rate_per_s: float
+    frequency_hz: float
+
+    @property
+    def damping_ratio(self) -> float:
+        omega = 2.0 * math.pi * self.frequency_hz
+        return -self.growth_rate_per_s / math.hypot(self.growth_rate_per_s, omega)
+
+
+def trim_modes(params: Params, relative_step: float = 1e-6) -> list[Mode]:
+    """The least-damped modes of the coupled discrete system about trim, in the mean wind.
+
+    The step map ``z^k -> z^{k+1}`` (tether and hull, no gust) is linearised by central differences
+    about the trimmed state, one unknown at a time (perturbations ``relative_step`` times each
+    unknown's Newton scale); each eigenvalue ``lambda`` of the resulting amplification matrix gives
+    a growth rate ``ln|lambda| / dt`` and a frequency ``arg(lambda) / (2 pi dt)``. Sorted by growth
+    rate, largest first; modes faster than the Nyquist frequency of the step are not resolved.
+    """
+    system = CoupledSystem.at_trim(params)
+    n_cable = 4 * system.props.nodes
+    z_trim = np.concatenate((system.Y.ravel(), system.X))
+    scale = 1.0 / system._update_scale  # noqa: SLF001 - the Newton scales of the unknowns
+    dt = system.sim.dt
+
+    def step_from(z: Array) -> Array:
+        system.reset()
+        system.Y = z[:n_cable].reshape(-1, 4).copy()
+        system.X = z[n_cable:].copy()
+        system.step()
+        return np.concatenate((system.Y.ravel(), system.X))
+
+    columns = []
+    for i in range(len(z_trim)):
+        h = relative_step * scale[i]
+        plus, minus = z_trim.copy(), z_trim.copy()
+        plus[i] += h
+        minus[i] -= h
+        columns.append((step_from(plus) - step_from(minus)) / (2.0 * h))
+    system.reset()
+    eigenvalues = np.linalg.eigvals(np.column_stack(columns))
+    modes = [
+        Mode(math.log(abs(lam)) / dt, abs(math.atan2(lam.imag, lam.real)) / (2.0 * math.pi * dt))
+        for lam in eigenvalues
+        if abs(lam) > 0.0
+    ]
+    return sorted(modes, key=lambda m: -m.growth_rate_per_s)

@@ -1,0 +1,585 @@
+"""Calibration of the hull geometry against the note's mean tether reactions (reference.md, Table 3).
+
+The study of docs/hull_derivation.md section 10. Every tension, height and density it reports is a
+real trim, :func:`tether_sim.system.solve_trim`: the hull trim (:func:`tether_sim.hull.trim`), the
+box scheme's static tether (:func:`tether_sim.statics.static_from_top`) and the ISA density at the
+hull's altitude, iterated to a fixed point. This module adds no physics of its own; it only varies
+the parameters (``wind.speed``, ``hull.*`` through :func:`~tether_sim.params.with_overrides`) and
+compares the results with the published means.
+
+Two cheap devices, both the same physics:
+
+* the plausible-box grid search screens its 8,160 geometries with the hull-only trim at a fixed
+  density per wind (the hull model itself; the heights are those the plausible geometries fly at
+  in the real trim), then re-checks the best with the real trim;
+* the "held pitch" of :func:`implied_pitch_windows` is a trim of a hull whose pitching moment
+  carries an extra stiff couple centred on the wanted pitch (``aero.cm0_*`` overrides). A couple
+  changes no force, so the tension is that of the hull held at that pitch, and the tether and the
+  density are ``solve_trim``'s.
+
+Command line: ``python -m tether_sim.calibration [--search] [--windows] [--sweep] [preset.yaml ...]``.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from dataclasses import replace as dataclasses_replace
+from typing import NamedTuple
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .atmosphere import air_density
+from .hull import HullModel, mass_centre, pitch_balance, trim, zero_wind_pitch
+from .params import Params, load_params, with_overrides
+from .statics import StaticsError
+from .system import TrimError, TrimState, solve_trim
+
+__all__ = [
+    "NOTE_MEAN_REACTIONS",
+    "NOTE_WINDS",
+    "PLAUSIBLE_BOX",
+    "SCREENING_HEIGHTS",
+    "SWEEP_BELOW",
+    "SWEEP_FORWARD",
+    "CalibrationRow",
+    "GeometryStudy",
+    "PitchWindow",
+    "calibration_row",
+    "calibration_study",
+    "confirm_search",
+    "confluence_sweep",
+    "format_study",
+    "format_sweep",
+    "held_pitch_trim",
+    "implied_pitch_windows",
+    "main",
+    "plausible_geometry_search",
+    "published_mean_reaction",
+    "study_geometry",
+]
+
+# ---------------------------------------------------------------------------------------------
+# The published numbers
+# ---------------------------------------------------------------------------------------------
+
+NOTE_WINDS: tuple[float, ...] = (12.5, 17.5, 22.5, 27.5, 32.5)
+#: Mean tether reaction at the hull (N), Table 3: (sigma_w = 0.9 row, sigma_w = 2.5 row) per mean wind.
+NOTE_MEAN_REACTIONS: dict[float, tuple[float, float]] = {
+    12.5: (4591.7, 4520.6),
+    17.5: (5065.6, 4993.7),
+    22.5: (5733.3, 5409.3),
+    27.5: (6760.5, 6433.0),
+    32.5: (7989.3, 7783.8),
+}
+
+
+def published_mean_reaction(wind_speed: float) -> float:
+    """The note's mean tether reaction (N) at ``wind_speed``: the average of its 0.9 and 2.5 m/s rows."""
+    a, b = NOTE_MEAN_REACTIONS[wind_speed]
+    return 0.5 * (a + b)
+
+
+# ---------------------------------------------------------------------------------------------
+# One geometry against the published means
+# ---------------------------------------------------------------------------------------------
+
+
+def _at_wind(params: Params, wind_speed: float) -> Params:
+    """``params`` with the mean wind ``wind.speed = wind_speed`` (the configured profile is kept)."""
+    return with_overrides(params, {"wind.speed": float(wind_speed)})
+
+
+def _failure_label(error: Exception) -> str:
+    return "blown down" if "blown down" in str(error) else "no trim"
+
+
+@dataclass(frozen=True)
+class CalibrationRow:
+    """One mean wind of the calibration study: the real trim (angles in deg, forces in N, heights in m).
+
+    A wind with no trimmed state (no stable pitch, or the tether blown below the anchor) has NaN
+    numbers and ``failure`` set to ``'no trim'`` or ``'blown down'``.
+    """
+
+    wind_speed: float
+    height: float  #: mass-centre height above the anchor
+    density: float  #: kg/m^3 at the hull
+    theta_deg: float
+    tension: float  #: top tension T_top
+    phi_top_deg: float
+    anchor_angle_deg: float  #: tether angle above the horizontal at the anchor
+    published: float
+    residual: float  #: tension / published - 1
+    alpha_held: bool = False  #: the trim lies outside the trusted alpha range (coefficients held)
+    failure: str = ""  #: '' for a trimmed state, else 'no trim' or 'blown down'
+
+    @property
+    def residual_percent(self) -> float:
+        return 100.0 * self.residual
+
+    @classmethod
+    def failed(cls, wind_speed: float, failure: str) -> CalibrationRow:
+        nan = math.nan
+        return cls(wind_speed, nan, nan, nan, nan, nan, nan, published_mean_reaction(wind_speed), nan, False, failure)
+
+
+def calibration_row(params: Params, wind_speed: float) -> CalibrationRow:
+    """The real trim (:func:`~tether_sim.system.solve_trim`) of ``params`` in the mean wind ``wind_speed``."""
+    pub = published_mean_reaction(wind_speed)
+    try:
+        st = solve_trim(_at_wind(params, wind_speed))
+    except (TrimError, StaticsError) as error:
+        return CalibrationRow.failed(wind_speed, _failure_label(error))
+    alpha = math.degrees(st.alpha)
+    return CalibrationRow(
+        wind_speed,
+        float(st.hull_state[1]),
+        st.density_at_hull,
+        math.degrees(st.pitch),
+        st.tension_top,
+        math.degrees(st.tether.angle_top),
+        math.degrees(st.tether.angle_ground),
+        pub,
+        st.tension_top / pub - 1.0,
+        alpha < params.aero.alpha_min or alpha > params.aero.alpha_max,
+    )
+
+
+def calibration_study(params: Params, winds: Sequence[float] = NOTE_WINDS) -> list[CalibrationRow]:
+    """Trimmed top tension against the note's mean reactions, one row per mean wind (1-2 s each)."""
+    return [calibration_row(params, u) for u in winds]
+
+
+@dataclass(frozen=True)
+class GeometryStudy:
+    """A hull geometry (the ``hull.*`` keys that differ from the base) and its calibration rows."""
+
+    label: str
+    overrides: Mapping[str, float]
+    zero_wind_pitch_deg: float
+    rows: list[CalibrationRow] = field(default_factory=list)
+
+    @property
+    def max_abs_residual(self) -> float:
+        """The largest ``|residual|``; infinite if some wind has no trimmed state."""
+        return max((abs(r.residual) if not r.failure else math.inf) for r in self.rows)
+
+
+def _geometry_params(params: Params, overrides: Mapping[str, float]) -> Params:
+    """``params`` with ``hull.*`` overrides; the mass centre follows a moved CG or CB."""
+    p = with_overrides(params, {f"hull.{k}": v for k, v in overrides.items()}) if overrides else params
+    moves_mass = any(k.startswith(("cg_", "cb_")) or k in ("weight", "mass") for k in overrides)
+    if moves_mass and "cm_aft" not in overrides and "cm_below" not in overrides:
+        cm_aft, cm_below = mass_centre(p.hull)
+        p = with_overrides(p, {"hull.cm_aft": cm_aft, "hull.cm_below": cm_below})
+    return p
+
+
+def study_geometry(
+    params: Params, label: str, overrides: Mapping[str, float] | None = None, winds: Sequence[float] = NOTE_WINDS
+) -> GeometryStudy:
+    """Calibration rows of ``params`` with ``hull.*`` overrides; the mass centre follows CG and CB.
+
+    Overrides name the keys without the section (``{'ct_below': 7.0}``). If they move the CG or CB
+    and do not give ``cm_aft``/``cm_below``, the mass centre is recomputed with
+    :func:`~tether_sim.hull.mass_centre`.
+    """
+    overrides = dict(overrides or {})
+    p = _geometry_params(params, overrides)
+    pitch = math.degrees(zero_wind_pitch(HullModel.from_params(p)))
+    return GeometryStudy(label, overrides, pitch, calibration_study(p, winds))
+
+
+# ---------------------------------------------------------------------------------------------
+# The plausible box
+# ---------------------------------------------------------------------------------------------
+
+#: The plausible box of docs/hull_derivation.md section 10 (m from the nose; L = 32.8 m, R = 5.45 m).
+PLAUSIBLE_BOX: dict[str, tuple[float, ...]] = {
+    "cb_aft": (13.78, 14.10, 14.43, 14.76),  # 0.42, 0.43, 0.44, 0.45 L: volume centroid
+    "cg_offset_aft": (-1.5, -0.75, 0.0, 0.75, 1.5),  # CG axially within +-1.5 m of the CB
+    "cg_below": (0.5, 1.0, 1.5, 2.0),  # slightly below the CB (on the axis)
+    "ct_offset_forward": tuple(0.25 * k for k in range(17)),  # CT 0-4 m forward of the CB
+    "ct_below": (6.0, 7.0, 8.0, 9.0, 10.0, 11.0),  # 0.55-5.55 m below the envelope bottom
+}
+
+#: Screening heights (m above the anchor) per wind: where the best plausible geometries fly in the
+#: real trim (the default: 876 / 824 / 796 / 780 / 771 m; test_calibration checks the screen against it).
+SCREENING_HEIGHTS: dict[float, float] = {12.5: 880.0, 17.5: 830.0, 22.5: 805.0, 27.5: 790.0, 32.5: 780.0}
+
+
+def plausible_geometry_search(
+    params: Params,
+    *,
+    box: Mapping[str, Sequence[float]] = PLAUSIBLE_BOX,
+    max_zero_wind_pitch_deg: float = 3.0,
+    heights: Mapping[float, float] | None = None,
+    keep: int = 10,
+) -> list[tuple[float, dict[str, float], float]]:
+    """Screen the plausible box for the smallest max |residual| against the note's means (about 2 s).
+
+    Screening only: the hull-only trim (:func:`~tether_sim.hull.trim`) with the density fixed per
+    wind at ``heights`` (m above the anchor; default :data:`SCREENING_HEIGHTS`), no tether. Re-check
+    the winners with :func:`confirm_search` (the real trim). Geometries whose calm-air pitch exceeds
+    ``max_zero_wind_pitch_deg`` (or that have no stable calm-air trim) are rejected. Returns the
+    best ``keep`` as ``(screened max |residual|, hull overrides, zero-wind pitch in deg)``; a
+    geometry with no trim in some wind scores ``inf``.
+    """
+    heights = dict(heights or SCREENING_HEIGHTS)
+    rho = {u: float(air_density(params.atmosphere, np.array(h))) for u, h in heights.items()}
+    found = []
+    for cb in box["cb_aft"]:
+        for dg in box["cg_offset_aft"]:
+            for bg in box["cg_below"]:
+                for dt in box["ct_offset_forward"]:
+                    for bt in box["ct_below"]:
+                        geo = {"cb_aft": cb, "cb_below": 0.0, "cg_aft": cb + dg, "cg_below": bg, "ct_aft": cb - dt,
+                               "ct_below": bt}
+                        hp = dataclasses_replace(params.hull, **geo)
+                        cm_aft, cm_below = mass_centre(hp)
+                        hp = dataclasses_replace(hp, cm_aft=cm_aft, cm_below=cm_below)
+                        model = HullModel.from_sections(hp, params.aero, params.environment.gravity)
+                        pitch = math.degrees(zero_wind_pitch(model))
+                        if abs(pitch) > max_zero_wind_pitch_deg:
+                            continue
+                        worst = 0.0
+                        for u, r in rho.items():
+                            tr = trim(model, u, r)
+                            miss = abs(tr.tension / published_mean_reaction(u) - 1.0) if tr.success else math.inf
+                            worst = max(worst, miss)
+                        found.append((worst, {k: round(v, 4) for k, v in geo.items()}, pitch))
+    found.sort(key=lambda item: item[0])
+    return found[:keep]
+
+
+def confirm_search(params: Params, found: Sequence[tuple[float, dict[str, float], float]]) -> list[GeometryStudy]:
+    """The real trim of each screened geometry of :func:`plausible_geometry_search` (about 5 s each)."""
+    return [study_geometry(params, f"screened {100 * worst:.1f} %", geo) for worst, geo, _ in found]
+
+
+# ---------------------------------------------------------------------------------------------
+# Which pitch the published means imply
+# ---------------------------------------------------------------------------------------------
+
+#: Stiffness of the couple that holds the pitch in :func:`held_pitch_trim`, per deg, in units of
+#: ``q0 S C`` (the hull's own moment slope is about 0.01 per deg: the pitch is held to ~1e-4 deg).
+PITCH_HOLD_STIFFNESS = 3.0
+
+
+def held_pitch_trim(params: Params, pitch: float, *, density_guess: float = 1.15) -> TrimState:
+    """The real trim of the hull HELD at ``pitch`` (rad) in the mean wind of ``params``.
+
+    The hull's pitching moment gets an extra couple ``K (pitch - alpha) + C_0`` (``aero.cm0_0``,
+    ``aero.cm0_alpha`` overrides; ``K`` = :data:`PITCH_HOLD_STIFFNESS`), with ``C_0`` cancelling the
+    moment about the confluence point at ``pitch`` at ``density_guess`` (kg/m^3). A couple moves no
+    force, so :func:`~tether_sim.system.solve_trim` then returns the tether, the density and the
+    tension of the hull held at ``pitch``: :func:`~tether_sim.hull.pitch_balance` at the hull's
+    altitude. The pitch is held to about 1e-4 deg (the couple's share of the residual moment
+    changes with the density in the iteration); ``TrimState.pitch`` is the exact one. Raises
+    :class:`~tether_sim.system.TrimError` (e.g. blown down) like ``solve_trim``.
+    """
+    model = HullModel.from_params(params)
+    u = params.wind.speed
+    if not u > 0.0:
+        raise ValueError("held_pitch_trim needs a mean wind (wind.speed > 0): the couple scales with q0")
+    deg = math.degrees(pitch)
+    q_sc = 0.5 * density_guess * u * u * model.area * model.length
+    c0 = -pitch_balance(model, pitch, u, density_guess).moment / q_sc
+    k = PITCH_HOLD_STIFFNESS
+    held = with_overrides(
+        params, {"aero.cm0_0": params.aero.cm0_0 + k * deg + c0, "aero.cm0_alpha": params.aero.cm0_alpha - k}
+    )
+    return solve_trim(held)
+
+
+class PitchWindow(NamedTuple):
+    """The pitch band (deg) in which the hull, held there, reproduces a published mean."""
+
+    wind_speed: float
+    lowest: float
+    highest: float
+    best: float  #: least |T / T_pub - 1| in the band
+    blown_down_below: bool  #: the band's lower end is where the tether starts to run below the anchor
+    best_residual: float  #: T / T_pub - 1 at ``best``
+
+
+def _default_pitch_grid() -> list[float]:
+    return [round(0.05 * k, 2) for k in range(-60, 61)]
+
+
+def implied_pitch_windows(
+    params: Params,
+    winds: Sequence[float] = NOTE_WINDS,
+    *,
+    tolerance: float = 0.05,
+    pitch_deg: Sequence[float] | None = None,
+) -> list[PitchWindow]:
+    """Which pitch reproduces each published mean: one :class:`PitchWindow` per wind (about 10 s each).
+
+    The hull is held at the pitches of ``pitch_deg`` (ascending; default -3 to 3 deg in steps of
+    0.05) by :func:`held_pitch_trim` (force balance at that pitch; tether, height and density of the
+    real trim). The window is the highest contiguous band of pitch where ``|T/T_pub - 1| < tolerance``
+    and the hull has a trimmed state (a second band at negative pitch, where down-force presses the
+    hull towards the ground, is left out; at the low pitches of strong wind the tether runs below
+    the anchor, "blown down": no state of the model). Independent of the geometry except through
+    the small CT offset in the height: what ANY geometry must trim at.
+
+    Cost: :func:`~tether_sim.hull.pitch_balance` at one density screens the grid; held trims then
+    decide each end (an inside and an outside neighbour) and the best: about six real trims per wind.
+    """
+    grid = list(_default_pitch_grid() if pitch_deg is None else pitch_deg)
+    model = HullModel.from_params(params)
+    return [_window(params, model, u, grid, tolerance) for u in winds]
+
+
+def _band(ok: Sequence[bool]) -> tuple[int, int] | None:
+    """The highest contiguous run of True: (first, last) indices."""
+    idx = [k for k, flag in enumerate(ok) if flag]
+    if not idx:
+        return None
+    hi = lo = idx[-1]
+    while lo > 0 and ok[lo - 1]:
+        lo -= 1
+    return lo, hi
+
+
+def _window(params: Params, model: HullModel, u: float, grid: Sequence[float], tolerance: float) -> PitchWindow:
+    """One wind of :func:`implied_pitch_windows`.
+
+    The screen (:func:`~tether_sim.hull.pitch_balance` on the whole grid at one density, a few ms)
+    predicts; held trims decide. Each end is bracketed by two adjacent grid pitches, one inside
+    and one outside by the real trim (bisection if the prediction was off); the best is the
+    screen's least miss at the density of its own held trim (a fixed point, usually one trim).
+    """
+    pub = published_mean_reaction(u)
+    p_u = _at_wind(params, u)
+    n = len(grid)
+    nan = math.nan
+    none = PitchWindow(u, nan, nan, nan, False, nan)
+
+    def screen(rho: float) -> NDArray[np.float64]:
+        return np.array([pitch_balance(model, math.radians(a), u, rho).tension / pub - 1.0 for a in grid])
+
+    cache: dict[int, tuple[float, bool, float]] = {}  # index -> (miss, blown down, density); NaN: no state
+
+    def real(k: int) -> tuple[float, bool, float]:
+        if k not in cache:
+            try:
+                st = held_pitch_trim(p_u, math.radians(grid[k]), density_guess=rho0)
+                cache[k] = (st.tension_top / pub - 1.0, False, st.density_at_hull)
+            except (TrimError, StaticsError) as error:
+                cache[k] = (nan, _failure_label(error) == "blown down", nan)
+        return cache[k]
+
+    def ok(k: int) -> bool:
+        miss = real(k)[0]
+        return math.isfinite(miss) and abs(miss) < tolerance
+
+    # 1. a pitch inside the window by the real trim: the screen's best (or top), re-screened at the
+    #    density of each held trim until one is inside
+    rho0 = rho = float(air_density(params.atmosphere, np.array(0.9 * params.tether.length)))
+    inside = None
+    tried: set[int] = set()
+    for _ in range(6):
+        miss = screen(rho)
+        band = _band(list(np.abs(miss) < tolerance))
+        if band is None:
+            break
+        candidates = [band[0] + int(np.argmin(np.abs(miss[band[0] : band[1] + 1]))), band[1]]
+        k = next((c for c in candidates if c not in tried), None)
+        if k is None:
+            break
+        tried.add(k)
+        if ok(k):
+            inside = k
+            break
+        if math.isfinite(real(k)[2]):
+            rho = real(k)[2]
+    if inside is None:
+        return none
+
+    # 2. each end: predicted at the density of the inside point, then bracketed
+    def end(good: int, d: int) -> tuple[int, int | None]:
+        predicted = np.abs(screen(real(good)[2])) < tolerance
+        k = good
+        bad: int | None = None
+        while 0 <= k + d < n and predicted[k + d]:
+            if k + d in cache and not ok(k + d):  # a known miss or blow-down (the screen has no ground)
+                bad = k + d
+                break
+            k += d
+        if bad is None and k != good:
+            if ok(k):
+                good = k
+            else:  # a miss, or no state (blow-down, which the screen cannot see): bisect towards good
+                bad = k
+        step = 1
+        while bad is None:
+            c = good + d * step
+            if not 0 <= c < n:
+                c = n - 1 if d > 0 else 0
+                if c == good or ok(c):
+                    return c, None  # the window reaches the end of the grid
+                bad = c
+            elif ok(c):
+                good, step = c, 2 * step
+            else:
+                bad = c
+        while abs(bad - good) > 1:
+            mid = (good + bad) // 2
+            if ok(mid):
+                good = mid
+            else:
+                bad = mid
+        return good, bad
+
+    hi, _ = end(inside, +1)
+    lo, below = end(inside, -1)
+    blown = below is not None and real(below)[1]
+
+    # 3. the best: the least miss of the screen at the density of its own held trim
+    best = inside
+    for _ in range(4):
+        miss = np.abs(screen(real(best)[2])[lo : hi + 1])
+        k = lo + int(np.argmin(miss))
+        if k == best or not math.isfinite(real(k)[0]):
+            break
+        best = k
+    return PitchWindow(u, grid[lo], grid[hi], grid[best], blown, real(best)[0])
+
+
+# ---------------------------------------------------------------------------------------------
+# The confluence-point sweep and the tables
+# ---------------------------------------------------------------------------------------------
+
+#: The confluence-point positions of the sweep in docs/hull_derivation.md (m forward of the CB; m below the axis).
+SWEEP_FORWARD: tuple[float, ...] = (0.0, 2.0, 3.75)
+SWEEP_BELOW: tuple[float, ...] = (11.0, 8.0, 6.0, 3.0, 0.0, -3.0, -5.6)
+
+
+def confluence_sweep(
+    params: Params, ct_forward_of_cb: Sequence[float], ct_below: Sequence[float]
+) -> list[GeometryStudy]:
+    """Calibration rows as the confluence point moves (the other positions as in ``params``; ~5 s each).
+
+    ``ct_forward_of_cb``: m forward of the CB; ``ct_below``: m below the axis (negative: above).
+    """
+    return [
+        study_geometry(params, f"CT {f:g} m fwd of CB, {b:g} m below axis", {"ct_aft": params.hull.cb_aft - f,
+                                                                           "ct_below": b})
+        for f in ct_forward_of_cb
+        for b in ct_below
+    ]
+
+
+def _max_residual_text(study: GeometryStudy) -> str:
+    worst = study.max_abs_residual
+    return f"{100 * worst:.1f} %" if math.isfinite(worst) else "n/a (no trimmed state at some wind)"
+
+
+def format_study(study: GeometryStudy) -> str:
+    """A Markdown table of one geometry's calibration rows."""
+    head = (
+        f"**{study.label}** — zero-wind pitch {study.zero_wind_pitch_deg:+.2f} deg, "
+        f"max |residual| {_max_residual_text(study)}\n\n"
+        "| U (m/s) | h_CM (m) | rho (kg/m^3) | theta = alpha (deg) | phi_top (deg) | phi_anchor (deg) "
+        "| T_top (N) | published (N) | residual (%) |\n|---|---|---|---|---|---|---|---|---|\n"
+    )
+    lines = []
+    for r in study.rows:
+        if r.failure:
+            lines.append(f"| {r.wind_speed:g} | {r.failure} | | | | | | {r.published:.0f} | |")
+            continue
+        lines.append(
+            f"| {r.wind_speed:g} | {r.height:.0f} | {r.density:.4f} | {r.theta_deg:.2f}{'*' if r.alpha_held else ''} "
+            f"| {r.phi_top_deg:.1f} | {r.anchor_angle_deg:.1f} | {r.tension:.0f} | {r.published:.0f} "
+            f"| {r.residual_percent:+.1f} |"
+        )
+    return head + "\n".join(lines) + "\n"
+
+
+def format_sweep(studies: Sequence[GeometryStudy]) -> str:
+    """A compact Markdown table of a :func:`confluence_sweep`: trim angle and residual per wind."""
+    winds = [r.wind_speed for r in studies[0].rows]
+    head = (
+        "| ct_aft (m) | ct_below (m) | calm-air pitch (deg) | "
+        + " | ".join(f"theta @{u:g}" for u in winds)
+        + " | "
+        + " | ".join(f"T/T_pub-1 @{u:g} (%)" for u in winds)
+        + " |\n|"
+        + "---|" * (3 + 2 * len(winds))
+        + "\n"
+    )
+    lines = []
+    for st in studies:
+        pitch = st.zero_wind_pitch_deg
+        pitch_text = f"{pitch:+.1f}" if abs(pitch) < 90.0 else f"{pitch:+.0f} (capsizes)"
+        lines.append(
+            f"| {st.overrides['ct_aft']:.2f} | {st.overrides['ct_below']:.2f} | {pitch_text} | "
+            + " | ".join(r.failure or (f"{r.theta_deg:.2f}" + ("*" if r.alpha_held else "")) for r in st.rows)
+            + " | "
+            + " | ".join("-" if r.failure else f"{r.residual_percent:+.0f}" for r in st.rows)
+            + " |"
+        )
+    note = "\n\\* trim outside the trusted alpha range: coefficients held at their end values\n"
+    return head + "\n".join(lines) + "\n" + (note if any(r.alpha_held for st in studies for r in st.rows) else "")
+
+
+def format_windows(windows: Sequence[PitchWindow]) -> str:
+    """A Markdown table of :func:`implied_pitch_windows`."""
+    head = "| U (m/s) | lowest (deg) | highest (deg) | best (deg) | residual at best (%) |\n|---|---|---|---|---|\n"
+    lines = [
+        f"| {w.wind_speed:g} | {w.lowest:.2f}{' (blown down below)' if w.blown_down_below else ''} "
+        f"| {w.highest:.2f} | {w.best:.2f} | {100 * w.best_residual:+.1f} |"
+        for w in windows
+    ]
+    return head + "\n".join(lines) + "\n"
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Print the calibration study of docs/hull_derivation.md section 10.
+
+    ``python -m tether_sim.calibration [--search] [--windows] [--sweep] [preset.yaml ...]``: the
+    shipped default, then each preset (about 5-10 s each); ``--search`` adds the plausible-box
+    search (screen, then the best five re-checked with the real trim: about 30 s), ``--windows`` the
+    pitch each published mean implies (about 45 s), ``--sweep`` the confluence-point sweep
+    (21 geometries: about two minutes). Times on one core; all four together about 4 minutes.
+    """
+    args = list(sys.argv[1:] if argv is None else argv)
+    base = load_params()
+
+    def timed(label: str, start: float) -> None:
+        print(f"({label}: {time.perf_counter() - start:.0f} s)\n", file=sys.stderr)
+
+    if "--search" in args:
+        start = time.perf_counter()
+        found = plausible_geometry_search(base, keep=5)
+        print("Plausible-box search: screened (hull-only trim, fixed density per wind), then the real trim:\n")
+        print("| screened max |residual| | real max |residual| | calm-air pitch (deg) | geometry |\n|---|---|---|---|")
+        for (worst, geo, pitch), study in zip(found, confirm_search(base, found), strict=True):
+            print(f"| {100 * worst:.1f} % | {_max_residual_text(study)} | {pitch:+.2f} | {geo} |")
+        print()
+        timed("search", start)
+    if "--windows" in args:
+        start = time.perf_counter()
+        print("Pitch that reproduces each published mean within 5 % (hull held at that pitch, real trim):\n")
+        print(format_windows(implied_pitch_windows(base)))
+        timed("windows", start)
+    if "--sweep" in args:
+        start = time.perf_counter()
+        print("Confluence-point sweep (CG, CB as shipped):\n")
+        print(format_sweep(confluence_sweep(base, SWEEP_FORWARD, SWEEP_BELOW)))
+        timed("sweep", start)
+    print(format_study(study_geometry(base, "shipped default (config/kari_32m.yaml)", {})))
+    for path in (a for a in args if not a.startswith("--")):
+        print(format_study(study_geometry(load_params(path), f"preset {path}", {})))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
