@@ -2,9 +2,10 @@
 """Order of accuracy of the coupled hull-tether step: successive step halvings on the reference gust.
 
 For theta = 0.5 (trapezoidal: expected order 2) and the default theta, the reference discrete gust
-(20 m/s, 4.11 m/s, 131.2 m) runs 30 s at (nodes, dt) = (26, 0.4 s), (51, 0.2 s), (101, 0.1 s), (201, 0.05 s): space and time
-refined together, as a hyperbolic system's order must be measured (refining dt alone at fixed ds
-leaves the unresolved axial modes out of the asymptotic range). Reported: the peak
+(20 m/s, 4.11 m/s, 131.2 m) runs 30 s at (nodes, dt) = (26, 0.4 s), (51, 0.2 s), (101, 0.1 s),
+(201, 0.05 s): space and time refined together, as a hyperbolic system's order must be
+measured (refining dt alone at fixed ds leaves the unresolved axial modes out of the asymptotic
+range). Reported: the peak
 tension, and the largest difference of the tension sampled once a second between successive
 steps, with the observed order log2(d_coarse / d_fine).
 
@@ -14,6 +15,7 @@ steps, with the observed order log2(d_coarse / d_fine).
 from __future__ import annotations
 
 import argparse
+import itertools
 import json
 import math
 from pathlib import Path
@@ -44,9 +46,9 @@ def main() -> None:
             peaks.append(result.summary["tension_top_max_N"])
             seconds = np.arange(0.0, args.duration + 1e-9, 1.0)  # every step size lands on whole seconds
             series.append(np.interp(seconds, result.columns["t_s"], result.columns["tension_top_N"]))
-        diffs = [float(np.max(np.abs(a - b))) for a, b in zip(series[:-1], series[1:], strict=True)]
-        orders = [math.log2(a / b) for a, b in zip(diffs[:-1], diffs[1:], strict=True)]
-        peak_changes = [abs(a / b - 1.0) for a, b in zip(peaks[:-1], peaks[1:], strict=True)]
+        diffs = [float(np.max(np.abs(a - b))) for a, b in itertools.pairwise(series)]
+        orders = [math.log2(a / b) for a, b in itertools.pairwise(diffs)]
+        peak_changes = [abs(a / b - 1.0) for a, b in itertools.pairwise(peaks)]
         report[f"theta_{theta:g}"] = {
             "dt_s": list(STEPS),
             "nodes": list(NODES),

@@ -141,3 +141,26 @@ def test_gusts_on_the_hull_only_switch() -> None:
     off = run_discrete(with_overrides(load_params(), {"wind.gusts_on_tether": False}), duration=12.0)
     assert np.array_equal(on.columns["gust_w_mps"], off.columns["gust_w_mps"])
     assert not np.allclose(on.columns["tension_top_N"], off.columns["tension_top_N"])
+
+
+def test_linear_stability_predicts_the_nonlinear_growth() -> None:
+    """The trim's least-damped mode from the linearised step matches what a small gust excites.
+
+    Default geometry at 22.5 m/s: the pitch-heave mode (0.16 Hz) grows (the note's coefficients have
+    no pitch damping; README). A 0.2 m/s gust excites it; the envelope of the tension oscillation
+    must grow at the linear rate: between windows 50 s apart, within 25 % of the rate (the
+    envelope of a single mode is exact up to the other, decaying modes and the gust's own transient).
+    """
+    from tether_sim.studies import trim_modes
+
+    params = load_params(overrides={"wind.speed": 22.5})
+    mode = trim_modes(params)[0]
+    assert mode.growth_rate_per_s > 0.0 and 0.1 < mode.frequency_hz < 0.25
+    result = run_discrete(with_overrides(params, {"gust.speed": 0.2}), duration=140.0)
+    c = result.columns
+    deviation = np.abs(c["tension_top_N"] - result.summary["tension_top_trim_N"])
+    t = c["t_s"]
+    early = np.max(deviation[(t >= 40.0) & (t < 65.0)])
+    late = np.max(deviation[(t >= 90.0) & (t < 115.0)])
+    measured = math.log(late / early) / 50.0
+    assert measured == pytest.approx(mode.growth_rate_per_s, rel=0.25)

@@ -412,7 +412,7 @@ def trim_modes(params: Params, relative_step: float = 1e-6) -> list[Mode]:
     system = CoupledSystem.at_trim(params)
     n_cable = 4 * system.props.nodes
     z_trim = np.concatenate((system.Y.ravel(), system.X))
-    scale = 1.0 / system._update_scale  # noqa: SLF001 - the Newton scales of the unknowns
+    scale = 1.0 / system._update_scale  # the Newton scales of the unknowns
     dt = system.sim.dt
 
     def step_from(z: Array) -> Array:
