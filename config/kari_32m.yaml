@@ -22,7 +22,7 @@
       newton_tolerance: 1.0e-6        # scaled update and residual; Newton converges quadratically, so the state is good to ~1e-12
       newton_max_iterations: 10
       max_subdivisions: 8
-      position_correction_time: 5.0 # s
+      position_correction_time: 0.5 # s: the gap is the drift rate times this; the correction velocity equals the drift rate whatever it is
       below_anchor: fail            # fail | warn: a tether through the ground stops the run
     environment:
       gravity: 9.80665              # m/s^2

@@ -201,7 +201,7 @@ def run_discrete(
     wind = system.wind
     assert isinstance(wind, WindField)
     started = time.perf_counter()
-    columns, ground = _record(system, wind, duration, progress, telemetry_sink)
+    columns, ground_report = _record(system, wind, duration, progress, telemetry_sink)
     tension = columns["tension_top_N"]
     i_max, i_min = int(np.argmax(tension)), int(np.argmin(tension))
     summary = {
@@ -220,7 +220,7 @@ def run_discrete(
         "tension_ground_min_N": float(np.min(columns["tension_ground_N"])),
         "alpha_max_deg": float(np.max(columns["alpha_deg"])),
         "top_gap_max_m": float(np.max(columns["top_gap_m"])),
-        **ground,
+        **ground_report,
         **_solver_summary(system, started),
     }
     x, z = node_positions(system.Y, system.props)
@@ -257,7 +257,7 @@ def run_turbulence(
     wind = system.wind
     assert isinstance(wind, WindField) and wind.turbulence is not None
     started = time.perf_counter()
-    columns, ground = _record(system, wind, duration, progress, telemetry_sink)
+    columns, ground_report = _record(system, wind, duration, progress, telemetry_sink)
     top, ground = columns["tension_top_N"], columns["tension_ground_N"]
     series = wind.turbulence.vertical
     summary = {
@@ -278,7 +278,7 @@ def run_turbulence(
         "tension_ground_max_N": float(np.max(ground)),
         "tension_ground_min_N": float(np.min(ground)),
         "top_gap_max_m": float(np.max(columns["top_gap_m"])),
-        **ground,
+        **ground_report,
         **_solver_summary(system, started),
     }
     x, z = node_positions(system.Y, system.props)
