@@ -1,0 +1,42 @@
+#!/usr/bin/env python3
+"""Print the published-against-ours comparison of a `tether-sim table3` run as a Markdown table.
+
+    python tools/table3_markdown.py OUT_DIR/table3.json [--all]
+
+Without --all only the conditions the note published (reference.md) are shown.
+"""
+
+import json
+import sys
+
+from tether_sim.studies import TABLE3_PUBLISHED
+
+
+def main() -> None:
+    rows = json.load(open(sys.argv[1], encoding="utf-8"))
+    show_all = "--all" in sys.argv[2:]
+    print("| sigma_w target | U (m/s) | sigma_w simulated: note / ours | mean reaction (N): note / ours / diff "
+          "| std of reaction (N): note / ours / diff | tether below anchor |")
+    print("|---|---|---|---|---|---|")
+    for row in rows:
+        key = (row["gust_sigma_target_mps"], row["wind_mps"])
+        published = TABLE3_PUBLISHED.get(key)
+        if published is None and not show_all:
+            continue
+        if "error" in row:
+            print(f"| {key[0]} | {key[1]} | — | — | — | run failed: {row['error']} |")
+            continue
+        sim, mean, std = row["gust_sigma_simulated_mps"], row["tension_top_mean_N"], row["tension_top_std_N"]
+        below = row.get("below_anchor_steps", 0)
+        ground = f"{below} steps, deepest {row['below_anchor_deepest_m']:.2f} m" if below else "never"
+        if published is None:
+            print(f"| {key[0]} | {key[1]} | — / {sim:.3f} | — / {mean:.0f} / — | — / {std:.0f} / — | {ground} |")
+            continue
+        p_sim, p_mean, p_std = published
+        mean_diff, std_diff = 100 * (mean / p_mean - 1), 100 * (std / p_std - 1)
+        print(f"| {key[0]} | {key[1]} | {p_sim:.3f} / {sim:.3f} | {p_mean:.0f} / {mean:.0f} / {mean_diff:+.1f} % "
+              f"| {p_std:.0f} / {std:.0f} / {std_diff:+.1f} % | {ground} |")
+
+
+if __name__ == "__main__":
+    main()
