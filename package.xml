@@ -11,8 +11,24 @@
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
+  <!-- rosbag2-compatible MCAP files (tether_sim.bag). mcap-ros2-support (the dynamic CDR
+       serializer) has no rosdep key: it comes from pip (requirements.txt, setup.py). -->
+  <exec_depend>python3-mcap</exec_depend>
+
+  <!-- the nodes: gust_node, aerostat_node, recorder_node, replay_node -->
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>rcl_interfaces</exec_depend>
+  <exec_depend>builtin_interfaces</exec_depend>
+  <exec_depend>std_msgs</exec_depend>
+  <exec_depend>geometry_msgs</exec_depend>
+  <exec_depend>nav_msgs</exec_depend>
+  <exec_depend>std_srvs</exec_depend>
+  <exec_depend>diagnostic_msgs</exec_depend>
+  <exec_depend>rosgraph_msgs</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
+  <test_depend>domain_coordinator</test_depend>
+  <!-- rosbags (the independent bag reader of the tests) has no rosdep key: pip, requirements-ros.txt -->
 
   <export>
     <build_type>ament_python</build_type>

@@ -18,13 +18,20 @@ setup(
         (f"share/{PACKAGE}", ["package.xml"]),
         (f"share/{PACKAGE}/config", sorted(glob("config/*.yaml"))),
     ],
-    # The ROS-free core's needs; versions are pinned in requirements.txt. ROS 2 itself comes from
-    # the distribution in a colcon workspace, or from requirements-ros.txt (PyPI wheels).
-    install_requires=["numpy", "scipy", "pyyaml", "matplotlib"],
+    package_data={PACKAGE: ["data/*.json"]},  # ROS message definitions for offline bags (tools/gen_ros_interfaces.py)
+    # The ROS-free core's needs (mcap writes the bags, pure Python); versions are pinned in
+    # requirements.txt. ROS 2 itself (rclpy, the message packages) comes from the distribution in a
+    # colcon workspace, or from requirements-ros.txt (PyPI wheels); it is never installed from here.
+    install_requires=["numpy", "scipy", "pyyaml", "matplotlib", "mcap", "mcap-ros2-support"],
     zip_safe=True,
     entry_points={
         "console_scripts": [
             "tether-sim = tether_sim.cli:main",
+            # the ROS 2 nodes (need rclpy and the message packages: requirements-ros.txt or a ROS install)
+            "gust_node = gust_node.node:main",
+            "aerostat_node = aerostat_node.node:main",
+            "recorder_node = tether_sim_ros.recorder:main",
+            "replay_node = tether_sim_ros.replay:main",
         ],
     },
 )

@@ -107,6 +107,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     _add_common(table)
     table.set_defaults(handler=_cmd_params)
+    _add_bag_commands(commands)
     return parser
 
 
@@ -142,6 +143,9 @@ def _add_study_commands(commands: Any) -> None:
     discrete.add_argument("--gust-start", type=_finite, metavar="T0", help="onset of the gust at the hull (s)")
     discrete.add_argument("--duration", type=_finite, default=50.0, metavar="T", help="run length (s); default 50")
     discrete.add_argument("--out", metavar="DIR", required=True, help="output directory (created)")
+    discrete.add_argument(
+        "--bag", metavar="FILE", help="also write the suite's topics to this MCAP bag (no ROS needed)"
+    )
     _add_common(discrete)
     discrete.set_defaults(handler=_cmd_discrete)
 
@@ -162,6 +166,9 @@ def _add_study_commands(commands: Any) -> None:
     turbulence.add_argument("--seed", type=int, metavar="K", help="random seed; default turbulence.seed")
     turbulence.add_argument("--seeds", type=int, default=1, metavar="N", help="ensemble of N seeds (default 1)")
     turbulence.add_argument("--out", metavar="DIR", required=True, help="output directory (created)")
+    turbulence.add_argument(
+        "--bag", metavar="FILE", help="also write the suite's topics to this MCAP bag (no ROS needed; single seed)"
+    )
     _add_common(turbulence)
     turbulence.set_defaults(handler=_cmd_turbulence)
 
@@ -304,11 +311,23 @@ def _cmd_discrete(args: argparse.Namespace) -> dict[str, Any]:
     if not 0.0 < args.duration <= 1.0e6:
         raise UsageError(f"--duration {args.duration:g}: expected a number of seconds in (0, 1e6]")
     out = _out_dir(args.out)
-    result = run_discrete(params, args.duration, progress=_progress_printer("discrete"))
+    recorded: list[Any] = []
+    sink = recorded.append if args.bag else None
+    result = run_discrete(params, args.duration, progress=_progress_printer("discrete"), telemetry_sink=sink)
     _write_csv(out / "timeseries.csv", result)
     _write_json(out / "summary.json", result.summary)
     plot_discrete(result, out / "fig2.png")
+    if args.bag:
+        result.summary["bag"] = _write_bag(args.bag, recorded, params)
     return result.summary
+
+
+def _write_bag(path: str, recorded: list[Any], params: Params) -> dict[str, Any]:
+    """The offline bag of a run: the live suite's topics, types and frames, stamped with sim time."""
+    from .bag import write_offline_bag
+
+    summary = write_offline_bag(path, recorded, breaking_load=params.tether.breaking_load, dt=params.sim.dt)
+    return {"file": str(path), "messages": summary.message_count, "duration_s": summary.duration_s}
 
 
 def _cmd_turbulence(args: argparse.Namespace) -> dict[str, Any]:
@@ -322,12 +341,21 @@ def _cmd_turbulence(args: argparse.Namespace) -> dict[str, Any]:
     seed = base.turbulence.seed if args.seed is None else args.seed
     if args.seeds < 1:
         raise UsageError(f"--seeds {args.seeds}: expected a number of runs >= 1")
+    if args.bag and args.seeds > 1:
+        raise UsageError("--bag records one run: use it without --seeds")
     out = _out_dir(args.out)
     summaries = []
     for k in range(args.seeds):
         params = turbulence_params(base, wind, sigma, duration, seed + k)
         run_dir = out if args.seeds == 1 else _out_dir(str(out / f"seed_{seed + k}"))
-        result = run_turbulence(params, progress=_progress_printer(f"turbulence seed {seed + k}"))
+        recorded: list[Any] = []
+        result = run_turbulence(
+            params,
+            progress=_progress_printer(f"turbulence seed {seed + k}"),
+            telemetry_sink=recorded.append if args.bag else None,
+        )
+        if args.bag:
+            result.summary["bag"] = _write_bag(args.bag, recorded, params)
         _write_csv(run_dir / "timeseries.csv", result)
         _write_json(run_dir / "summary.json", result.summary)
         plot_turbulence(result, run_dir / "turbulence.png")
@@ -435,6 +463,46 @@ def _cmd_params(args: argparse.Namespace) -> None:
     print(parameter_table(_load(args)), end="")
 
 
+def _add_bag_commands(commands: Any) -> None:
+    repair = commands.add_parser(
+        "bag-repair",
+        help="rewrite a truncated MCAP bag (a recorder killed with SIGKILL) into a complete one",
+        description=(
+            "Read FILE as a stream up to its last complete chunk and write every message found, with its "
+            "schemas, channels and QoS metadata, into a complete rosbag2-compatible MCAP file (summary, "
+            "statistics, rosbag2 metadata). FILE is replaced unless --output is given. Prints the messages "
+            "kept per topic and the time of the last one."
+        ),
+    )
+    repair.add_argument("file", metavar="FILE", help="the MCAP file to repair")
+    repair.add_argument("--output", metavar="OUT", help="write the repaired bag here instead of over FILE")
+    repair.add_argument("--json", action="store_true", help="print JSON only")
+    repair.set_defaults(handler=_cmd_bag_repair)
+
+
+def _cmd_bag_repair(args: argparse.Namespace) -> dict[str, Any]:
+    from pathlib import Path
+
+    from .bag import BagError, repair_bag
+
+    if not Path(args.file).is_file():
+        raise UsageError(f"{args.file}: no such file")
+    try:
+        result = repair_bag(args.file, args.output)
+    except BagError as exc:
+        raise ValueError(str(exc)) from None
+    return {
+        "output": str(result.output),
+        "was_complete": result.was_complete,
+        "messages": result.messages,
+        "topics": dict(sorted(result.topics.items())),
+        "last_log_time_s": result.last_log_time_ns * 1e-9,
+        "source_bytes": result.source_bytes,
+        "output_bytes": result.output_bytes,
+        "truncation": result.error,
+    }
+
+
 def _stats(samples: Any) -> dict[str, float]:
     return {
         "mean": float(samples.mean()),
@@ -456,7 +524,7 @@ def _static_summary(shape: Any) -> dict[str, Any]:
 def _print_human(summary: dict[str, Any]) -> None:
     for key, value in summary.items():
         if isinstance(value, dict):
-            inner = ", ".join(f"{k} {v:.6g}" for k, v in value.items())
+            inner = ", ".join(f"{k} {v:.6g}" if isinstance(v, float) else f"{k} {v}" for k, v in value.items())
             print(f"{key:28s} {inner}")
         elif isinstance(value, float):
             print(f"{key:28s} {value:.6g}")

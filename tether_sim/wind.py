@@ -21,7 +21,8 @@ What is here (model.md §3)
   :class:`FrozenTurbulence` -- von Karman turbulence synthesised by Veers' sum of cosines on the
   harmonic grid of the record, frozen and convected like the gust: ``w(x, t) = w(t - (x - x0)/U)``.
 * :class:`WindField` -- mean wind + optional gust + optional turbulence; :class:`RecordedWind` --
-  a measured record ``(t, W_x, W_z)`` at one ``x``, convected the same way. Both satisfy the
+  a measured record ``(t, W_x, W_z)`` at one ``x``, convected the same way; :class:`StreamingWind`
+  -- the same record growing sample by sample (the aerostat node's ``/wind``). All satisfy the
   :class:`WindModel` protocol the simulator and the gust node use.
 
 Normalisation of the von Karman spectra (checked numerically, and in ``test/test_wind.py``)
@@ -112,6 +113,7 @@ __all__ = [
     "MeanWind",
     "OneCosineGust",
     "RecordedWind",
+    "StreamingWind",
     "TurbulenceSeries",
     "VonKarmanSpectrum",
     "WindField",
@@ -829,3 +831,138 @@ class RecordedWind:
         times = _array("t", t, MAX_ABS_TIME_S, "s")
         retarded = times - (self.reference_x - self.measured_at_x) / self.convection_speed
         return np.interp(retarded, self.time, self.wind_z) - self.mean_wind_z
+
+
+class StreamingWind(RecordedWind):
+    """A :class:`RecordedWind` whose record grows as samples arrive: the aerostat node's ``/wind``.
+
+    The record is measured at ``(measured_at_x, measured_at_z)`` (m; the anemometer at the anchor:
+    ``(0, 0)``) and convected exactly as :class:`RecordedWind` does (``record(t - (x - x_m) / U)``,
+    linear interpolation, the code is RecordedWind's), with three differences that a record still
+    being written needs:
+
+    * samples are appended one at a time (:meth:`append`); a sample not later than the last one is
+      dropped (returns False);
+    * before the first sample the wind is the mean wind at the measuring point (the trim's wind);
+      after the last one the last sample holds, so a consumer that needs the wind up to time ``t``
+      asks :meth:`covers` first (the fast mode of the aerostat node waits for it);
+    * the mean wind is the configured ``mean`` (not a time-mean of the record), and with a height
+      profile the record is laid on it as a disturbance:
+      ``W(x, z, t) = record(...) + (U(z) - U(z_m), 0)``; with the uniform profile that is the
+      record itself. With ``gusts_on_tether`` false the tether sees the mean profile only.
+
+    ``convection_speed`` U (m/s) defaults to ``mean.speed``. :meth:`discard_before` drops samples
+    no point needs any more, so a long real-time run keeps a bounded record.
+    """
+
+    def __init__(
+        self,
+        mean: MeanWind,
+        measured_at_x: float = 0.0,
+        measured_at_z: float = 0.0,
+        convection_speed: float | None = None,
+        reference_x: float | None = None,
+        gusts_on_tether: bool = True,
+        capacity: int = 4096,
+    ) -> None:
+        # No RecordedWind.__init__: there is no record (of at least two samples) yet.
+        self.mean = mean
+        self.measured_at_x = _number("measured_at_x", measured_at_x, -MAX_ABS_POSITION_M, MAX_ABS_POSITION_M)
+        self.measured_at_z = _number("measured_at_z", measured_at_z, -MAX_ABS_POSITION_M, MAX_ABS_POSITION_M)
+        self.mean_wind_x = float(mean.speed_at(self.measured_at_z))
+        self.mean_wind_z = 0.0
+        speed = mean.speed if convection_speed is None else convection_speed
+        self.convection_speed = _convection_speed(speed, "streamed wind record")
+        self.reference_x = (
+            self.measured_at_x
+            if reference_x is None
+            else _number("reference_x", reference_x, -MAX_ABS_POSITION_M, MAX_ABS_POSITION_M)
+        )
+        if not isinstance(gusts_on_tether, bool):
+            raise ValueError(f"gusts_on_tether = {gusts_on_tether!r}: expected True or False")
+        self.gusts_on_tether = gusts_on_tether
+        self._buffer = np.empty((3, max(int(capacity), 16)))
+        self._start = 0
+        self._stop = 0
+
+    # RecordedWind reads its record from these three arrays; with no sample yet the record is the mean.
+    @property
+    def time(self) -> FloatArray:  # type: ignore[override]
+        if self._stop == self._start:
+            return np.zeros(1)
+        return self._buffer[0, self._start : self._stop]
+
+    @property
+    def wind_x(self) -> FloatArray:  # type: ignore[override]
+        if self._stop == self._start:
+            return np.full(1, self.mean_wind_x)
+        return self._buffer[1, self._start : self._stop]
+
+    @property
+    def wind_z(self) -> FloatArray:  # type: ignore[override]
+        if self._stop == self._start:
+            return np.full(1, self.mean_wind_z)
+        return self._buffer[2, self._start : self._stop]
+
+    def __len__(self) -> int:
+        return self._stop - self._start
+
+    @property
+    def latest_time(self) -> float | None:
+        """Time (s) of the last sample, or None before the first one."""
+        return float(self._buffer[0, self._stop - 1]) if self._stop > self._start else None
+
+    def covers(self, t: float) -> bool:
+        """True when a sample at or after ``t`` (s) is held: the wind at the measuring point up to ``t`` is final."""
+        latest = self.latest_time
+        return latest is not None and latest >= float(t) - 1e-9
+
+    def append(self, t: float, wind_x: float, wind_z: float) -> bool:
+        """Add the sample ``(W_x, W_z)`` (m/s) measured at time ``t`` (s); False if ``t`` is not after the last one.
+
+        Raises ValueError for a non-finite or out-of-range value (|W| <= 200 m/s, |t| <= 1e9 s).
+        """
+        time = _time(t)
+        along = _number("wind_x", wind_x, -200.0, 200.0)
+        vertical = _number("wind_z", wind_z, -200.0, 200.0)
+        latest = self.latest_time
+        if latest is not None and time <= latest:
+            return False
+        if self._stop == self._buffer.shape[1]:
+            count = self._stop - self._start
+            if count > self._buffer.shape[1] // 2:
+                grown = np.empty((3, 2 * self._buffer.shape[1]))
+                grown[:, :count] = self._buffer[:, self._start : self._stop]
+                self._buffer = grown
+            else:
+                self._buffer[:, :count] = self._buffer[:, self._start : self._stop]
+            self._start, self._stop = 0, count
+        self._buffer[:, self._stop] = (time, along, vertical)
+        self._stop += 1
+        return True
+
+    def discard_before(self, t: float) -> None:
+        """Forget samples before ``t`` (s), keeping the last one at or before it (interpolation needs it)."""
+        times = self._buffer[0, self._start : self._stop]
+        keep_from = int(np.searchsorted(times, float(t), side="right")) - 1
+        if keep_from > 0:
+            self._start += keep_from
+
+    def _profile_offset(self, z: FloatArray) -> FloatArray | float:
+        if self.mean.profile == "uniform":
+            return 0.0
+        return self.mean._speed_at(z) - self.mean_wind_x
+
+    def velocity(self, x: ArrayLike, z: ArrayLike, t: float) -> tuple[FloatArray, FloatArray]:
+        """Wind (W_x, W_z) (m/s) at points (x, z) (m) at ``t`` (s): the record at t - (x - x_m)/U, on the profile."""
+        along, vertical = super().velocity(x, z, t)
+        _, z_array = _points(x, z)
+        return along + self._profile_offset(z_array), vertical
+
+    def velocity_on_tether(self, x: ArrayLike, z: ArrayLike, t: float) -> tuple[FloatArray, FloatArray]:
+        """Wind at tether nodes: :meth:`velocity` if ``gusts_on_tether``, else the mean profile."""
+        if self.gusts_on_tether:
+            return self.velocity(x, z, t)
+        _time(t)
+        x_array, z_array = _points(x, z)
+        return self.mean._speed_at(z_array), np.zeros_like(x_array)

@@ -1,0 +1,1 @@
+"""gust_node: the /wind publisher node (see gust_node.node)."""

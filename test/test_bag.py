@@ -1,0 +1,219 @@
+"""Bags without ROS: shipped definitions, message fields, offline writing, truncation and repair."""
+
+from __future__ import annotations
+
+import json
+import math
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+from mcap.reader import make_reader
+
+from tether_sim import interfaces
+from tether_sim.bag import BagWriter, bag_summary, decode, read_bag, repair_bag, write_offline_bag
+from tether_sim.frames import pitch_from_quaternion
+from tether_sim.messages import (
+    TOPICS,
+    BadWindError,
+    NonFiniteError,
+    check_wind,
+    telemetry_messages,
+    wind_message,
+)
+from tether_sim.params import load_params
+from tether_sim.system import CoupledSystem
+
+ROOT = Path(__file__).resolve().parent.parent
+WHEEL_SHARE = Path(sys.prefix) / "share" / "geometry_msgs" / "msg"
+
+
+@pytest.fixture(scope="module")
+def run():
+    """A short reference-gust run (gust onset at the hull at 1 s): telemetry of every step."""
+    params = load_params(overrides={"gust.start": 1.0})
+    system = CoupledSystem.at_trim(params, kind="discrete")
+    telemetry = [system.telemetry()]
+    for _ in range(40):
+        system.step()
+        telemetry.append(system.telemetry())
+    return params, telemetry
+
+
+@pytest.fixture(scope="module")
+def offline_bag(run, tmp_path_factory):
+    params, telemetry = run
+    path = tmp_path_factory.mktemp("bags") / "offline.mcap"
+    summary = write_offline_bag(path, telemetry, breaking_load=params.tether.breaking_load, dt=params.sim.dt)
+    return path, summary
+
+
+@pytest.mark.skipif(not WHEEL_SHARE.is_dir(), reason="ROS message packages (requirements-ros.txt) not installed")
+def test_shipped_definitions_match_the_wheels():
+    """tether_sim/data/ros_interfaces.json is what tools/gen_ros_interfaces.py makes from the installed wheels."""
+    shipped = json.loads((ROOT / "tether_sim" / "data" / "ros_interfaces.json").read_text())["types"]
+    assert set(shipped) == set(interfaces.SUITE_TYPES)
+    for name in interfaces.SUITE_TYPES:
+        built = interfaces.build_definition(name)
+        assert shipped[name]["definition"] == built.text, name
+        assert shipped[name]["type_hash"] == built.type_hash, name
+        assert built.type_hash.startswith("RIHS01_") and len(built.type_hash) == 7 + 64
+
+
+def test_definitions_are_rosbag2_style():
+    text = interfaces.definition("nav_msgs/msg/Odometry").text
+    blocks = text.split("=" * 80 + "\n")
+    names = [b.splitlines()[0] for b in blocks[1:]]
+    assert names == sorted(names, key=names.index)  # each dependency once
+    assert len(set(names)) == len(names)
+    for needed in ("MSG: std_msgs/Header", "MSG: geometry_msgs/PoseWithCovariance", "MSG: builtin_interfaces/Time"):
+        assert needed in names
+
+
+def test_every_topic_of_the_table_has_a_shipped_type():
+    for info in TOPICS:
+        assert info.type in interfaces.SUITE_TYPES
+
+
+def test_messages_never_carry_nan(run):
+    _, telemetry = run
+    tel = telemetry[-1]
+    bad = type(tel)(**{**tel.__dict__, "pitch_rad": float("nan")})
+    with pytest.raises(NonFiniteError):
+        telemetry_messages(bad, 0)
+    positions = tel.node_positions_m.copy()
+    positions[3, 1] = math.inf
+    with pytest.raises(NonFiniteError):
+        telemetry_messages(type(tel)(**{**tel.__dict__, "node_positions_m": positions}), 0)
+    with pytest.raises(NonFiniteError):
+        wind_message(0, float("nan"), 0.0)
+
+
+def test_wind_check():
+    assert check_wind("map", 20.0, 0.3, -1.0, 100.0) == (20.0, -1.0)
+    for frame, values, reason in [
+        ("base_link", (20.0, 0.0, 0.0), "frame_id"),
+        ("", (20.0, 0.0, 0.0), "frame_id"),
+        ("map", (float("nan"), 0.0, 0.0), "non-finite"),
+        ("map", (20.0, math.inf, 0.0), "non-finite"),
+        ("map", (150.0, 0.0, 0.0), "max_wind_speed"),
+    ]:
+        with pytest.raises(BadWindError, match=reason):
+            check_wind(frame, *values, 100.0)
+
+
+def test_offline_bag_topics_frames_and_metadata(run, offline_bag):
+    params, telemetry = run
+    path, summary = offline_bag
+    assert summary.complete and not summary.truncated
+    expected = {info.topic: info.type for info in TOPICS}
+    assert summary.topics == expected
+    steps = len(telemetry)
+    assert summary.counts["/aerostat/pose"] == steps and summary.counts["/clock"] == steps
+    assert summary.counts["/tether/shape"] == len(range(0, steps, 2))  # 5 Hz at dt 0.1
+    for topic, meta in summary.channel_metadata.items():
+        assert meta["topic_type_hash"] == interfaces.definition(expected[topic]).type_hash
+        profiles = yaml.safe_load(meta["offered_qos_profiles"])
+        assert profiles[0]["reliability"] == "reliable" and profiles[0]["durability"] == "volatile"
+    with open(path, "rb") as stream:
+        reader = make_reader(stream)
+        header = reader.get_header()
+        stats = reader.get_summary().statistics
+        metadata = {m.name: m.metadata for m in reader.iter_metadata()}
+    assert header.profile == "ros2"
+    assert stats.message_count == summary.message_count
+    rosbag2 = yaml.safe_load(metadata["rosbag2"]["serialized_metadata"])
+    assert rosbag2["version"] == 9 and rosbag2["ros_distro"] == "jazzy"
+    assert rosbag2["message_count"] == summary.message_count
+    # content: frames, stamps, the quaternion of the model's pitch, tensions anchor to hull
+    poses = [decode(m.type, m.data) for m in read_bag(path, ["/aerostat/pose"])]
+    for msg, tel in zip(poses, telemetry, strict=True):
+        assert msg.header.frame_id == "map"
+        assert msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9 == pytest.approx(tel.time_s, abs=1e-9)
+        q = msg.pose.orientation
+        assert pitch_from_quaternion((q.x, q.y, q.z, q.w)) == pytest.approx(tel.pitch_rad, abs=1e-12)
+        assert (msg.pose.position.x, msg.pose.position.y, msg.pose.position.z) == pytest.approx(
+            (tel.hull_position_m[0], 0.0, tel.hull_position_m[1])
+        )
+    last = decode("std_msgs/msg/Float64MultiArray", list(read_bag(path, ["/tether/tension"]))[-1].data)
+    np.testing.assert_array_equal(last.data, telemetry[-1].node_tensions_N)
+    odom = decode("nav_msgs/msg/Odometry", next(iter(read_bag(path, ["/aerostat/odom"]))).data)
+    assert odom.child_frame_id == "base_link"
+    load = decode("geometry_msgs/msg/WrenchStamped", next(iter(read_bag(path, ["/tether/load"]))).data)
+    assert load.wrench.force.x < 0 and load.wrench.force.z < 0  # the tether pulls the hull down, upwind
+    del params
+
+
+def test_offline_bag_reads_with_rosbags(offline_bag):
+    rosbags = pytest.importorskip("rosbags.highlevel")
+    from rosbags.typesys import Stores, get_typestore
+
+    path, summary = offline_bag
+    count = 0
+    with rosbags.AnyReader([path], default_typestore=get_typestore(Stores.ROS2_JAZZY)) as reader:
+        assert {c.topic: c.msgtype for c in reader.connections} == summary.topics
+        for connection, _, raw in reader.messages():
+            reader.deserialize(raw, connection.msgtype)
+            count += 1
+    assert count == summary.message_count
+
+
+def test_truncated_file_streams_and_repairs(tmp_path):
+    path = tmp_path / "live.mcap"
+    writer = BagWriter(path)
+    for k in range(300):
+        writer.write("/wind", wind_message(k * 100_000_000, 20.0, 0.01 * k), k * 100_000_000)
+        if k % 10 == 9:
+            writer.flush()
+    writer._stream.flush()  # what the OS holds when the process dies: everything up to the last flush
+    cut = tmp_path / "killed.mcap"
+    shutil.copy(path, cut)
+    with open(cut, "ab") as stream:
+        stream.write(b"\x06" + b"\xff" * 40)  # the start of a chunk the process never finished
+    summary = bag_summary(cut)
+    assert summary.truncated and not summary.complete
+    assert summary.counts["/wind"] == 300
+    result = subprocess.run(
+        [sys.executable, "-m", "tether_sim.cli", "bag-repair", str(cut), "--json"],
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    assert result.returncode == 0, result.stderr
+    report = json.loads(result.stdout)
+    assert report["messages"] == 300 and not report["was_complete"]
+    repaired = bag_summary(cut)
+    assert repaired.complete and repaired.counts == {"/wind": 300}
+    assert [decode(m.type, m.data).vector.z for m in read_bag(cut)][-1] == pytest.approx(2.99)
+    again = repair_bag(cut, tmp_path / "copy.mcap")
+    assert again.was_complete and again.messages == 300
+
+
+def test_the_docs_topic_table_is_the_code_s():
+    """docs/ros.md's topic table is exactly tether_sim.messages.TOPICS (name, type, frame, rate, meaning, sign)."""
+    text = (ROOT / "docs" / "ros.md").read_text()
+    start = text.index("<!-- topics-table:start -->\n") + len("<!-- topics-table:start -->\n")
+    table = text[start : text.index("<!-- topics-table:end -->")].strip().splitlines()
+    rows = [
+        f"| `{t.topic}` | `{t.type}` | {t.frame} | {t.rate} | {t.publisher} | {t.meaning} | {t.convention} |"
+        for t in TOPICS
+    ]
+    assert table[2:] == rows
+
+
+def test_the_core_imports_no_ros():
+    """Every module of tether_sim (bags and messages included) imports without rclpy or a message package."""
+    code = (
+        "import importlib, pkgutil, sys, tether_sim\n"
+        "for m in pkgutil.iter_modules(tether_sim.__path__):\n"
+        "    importlib.import_module('tether_sim.' + m.name)\n"
+        "bad = sorted(n for n in sys.modules if n.split('.')[0] in ('rclpy', 'std_msgs', 'geometry_msgs', 'nav_msgs',"
+        " 'rosgraph_msgs', 'diagnostic_msgs', 'std_srvs', 'builtin_interfaces', 'rcl_interfaces'))\n"
+        "print(bad)\n"
+    )
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert result.stdout.strip() == "[]", result.stdout

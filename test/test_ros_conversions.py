@@ -1,0 +1,51 @@
+"""The live path and the offline path publish the same messages (needs rclpy; no DDS traffic)."""
+
+from __future__ import annotations
+
+import pytest
+
+pytest.importorskip("rclpy")
+
+from rclpy.serialization import deserialize_message
+
+from tether_sim.bag import (
+    DEFAULT_QOS,
+    BagWriter,
+)
+from tether_sim.messages import (
+    DiagnosticStatus,
+    clock_message,
+    diagnostics_message,
+    load_status,
+    telemetry_messages,
+    wind_message,
+)
+from tether_sim.params import load_params
+from tether_sim.system import CoupledSystem
+from tether_sim_ros.conversions import message_class, to_message
+from tether_sim_ros.qos import OUTPUT_QOS, to_bag_qos
+
+
+def test_filled_rclpy_messages_equal_the_offline_serialization(tmp_path):
+    system = CoupledSystem.at_trim(load_params(), kind="discrete")
+    system.step()
+    tel = system.telemetry()
+    messages = dict(telemetry_messages(tel, 1_234_567_890))
+    messages["wind"] = wind_message(5, 20.0, -1.5)
+    messages["clock"] = clock_message(5)
+    messages["diagnostics"] = diagnostics_message(
+        5, [load_status(tel, 100.0), DiagnosticStatus(1, "x", "warn", values={"a": "1"})]
+    )
+    writer = BagWriter(tmp_path / "x.mcap")
+    for name, message in messages.items():
+        live = to_message(message)
+        offline = deserialize_message(writer.serialize(message), message_class(message[0]))
+        assert live == offline, name
+    writer.close()
+    assert messages["diagnostics"][1]["status"][0]["level"] == 2
+
+
+def test_offline_bags_offer_the_live_qos():
+    offered = to_bag_qos(OUTPUT_QOS)
+    assert offered["depth"] == OUTPUT_QOS.depth
+    assert {**offered, "depth": 0} == DEFAULT_QOS  # discovery reports depth 0: offline bags write that

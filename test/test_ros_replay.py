@@ -1,0 +1,60 @@
+"""replay_node across processes: a bag's messages back on their topics, with the original timing and /clock."""
+
+from __future__ import annotations
+
+import statistics
+
+import pytest
+
+pytest.importorskip("rclpy")
+pytest.importorskip("domain_coordinator")
+
+import itertools
+
+from geometry_msgs.msg import PoseStamped
+from ros_harness import Listener, ros_graph
+from rosgraph_msgs.msg import Clock
+
+from tether_sim.bag import bag_summary, decode, read_bag, write_offline_bag
+from tether_sim.params import load_params
+from tether_sim.system import CoupledSystem
+
+
+def test_replay_plays_a_bag_with_its_timing_and_clock(tmp_path):
+    params = load_params()
+    system = CoupledSystem.at_trim(params, kind="discrete")
+
+    def telemetry():
+        yield system.telemetry()
+        for _ in range(30):
+            system.step()
+            yield system.telemetry()
+
+    bag = tmp_path / "short.mcap"
+    write_offline_bag(bag, telemetry(), breaking_load=params.tether.breaking_load, dt=params.sim.dt)
+    recorded = [decode(m.type, m.data) for m in read_bag(bag, ["/aerostat/pose"])]
+    summary = bag_summary(bag)
+    with ros_graph() as graph:
+        listener = Listener(graph.domain_id)
+        try:
+            listener.subscribe("/aerostat/pose", PoseStamped)
+            listener.subscribe("/clock", Clock)
+            replay = graph.start("replay_node", "-p", f"input:={bag}", "-p", "rate:=2.0",
+                                 "-p", "topics:=[/aerostat/pose]", "-p", "wait_for_subscribers:=1")
+            assert replay.popen.wait(timeout=60) == 0, replay.text()
+            assert "played 31 messages" in replay.text()
+            assert listener.wait_count("/aerostat/pose", len(recorded), timeout=5.0)
+            with listener.lock:
+                poses = list(listener.messages["/aerostat/pose"])
+                clocks = [r.msg.clock.sec + r.msg.clock.nanosec * 1e-9 for r in listener.messages["/clock"]]
+        finally:
+            listener.close()
+    assert len(poses) == len(recorded)
+    for got, want in zip(poses, recorded, strict=True):
+        assert got.msg.header.stamp.sec == want.header.stamp.sec
+        assert got.msg.header.stamp.nanosec == want.header.stamp.nanosec
+        assert got.msg.pose.position.z == want.pose.position.z
+    gaps = [b.mono - a.mono for a, b in itertools.pairwise(poses)]
+    assert statistics.median(gaps) == pytest.approx(params.sim.dt / 2.0, rel=0.2)  # rate 2
+    assert clocks == sorted(clocks) and len(clocks) >= 10
+    assert clocks[-1] == pytest.approx(summary.end_ns * 1e-9, abs=1e-6)

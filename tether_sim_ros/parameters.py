@@ -1,0 +1,213 @@
+"""Node parameters: the physics keys of the shared YAML, plus each node's own, declared and checked.
+
+Physics parameters (``tether.length``, ``gust.speed``, ...) are declared from
+:func:`tether_sim.params.parameter_specs` (description with unit, allowed values, ranges), with the
+defaults of ``config/kari_32m.yaml`` (the file the command line reads); ``--ros-args -p key:=value``
+and ``--ros-args --params-file FILE`` override them as usual (the shipped file's ``/**:`` matches
+every node). Values are validated by the core (:func:`tether_sim.params.with_overrides`), so the
+nodes accept exactly what the command line accepts.
+
+* At start, an invalid value raises :class:`StartupParameterError` (the runner prints it and exits
+  with status 2).
+* At run time, a change that fails validation is refused with the reason (``ros2 param set`` shows
+  it); an accepted change is handed to the node's ``on_change`` callback.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Iterable, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
+from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+
+from tether_sim.params import ParameterError, Params, flatten, load_params, parameter_specs, with_overrides
+
+__all__ = ["NodeParameter", "ParameterSet", "StartupParameterError"]
+
+
+class StartupParameterError(Exception):
+    """A parameter given at start is invalid (exit status 2); the message names it and the range."""
+
+
+@dataclass(frozen=True)
+class NodeParameter:
+    """A node's own parameter: name, default, unit, meaning and allowed values.
+
+    ``kind`` is float, int, bool, str or list (a list of strings); the range ``[lo, hi]`` (open ends
+    with ``lo_open``/``hi_open``) applies to numbers, ``choices`` to strings.
+    """
+
+    name: str
+    default: Any
+    description: str
+    unit: str = "-"
+    kind: type = float
+    lo: float | None = None
+    hi: float | None = None
+    lo_open: bool = False
+    hi_open: bool = False
+    choices: tuple[str, ...] | None = None
+    read_only: bool = False
+
+    def allowed(self) -> str:
+        if self.choices:
+            return "one of " + ", ".join(repr(c) for c in self.choices)
+        if self.kind in (float, int):
+            left = "(" if self.lo_open else "["
+            right = ")" if self.hi_open else "]"
+            lo = "-inf" if self.lo is None else f"{self.lo:g}"
+            hi = "inf" if self.hi is None else f"{self.hi:g}"
+            return f"{'a number' if self.kind is float else 'an integer'} in {left}{lo}, {hi}{right}"
+        return {bool: "true or false", str: "a string", list: "a list of strings"}[self.kind]
+
+    def check(self, value: Any) -> Any:
+        """The value converted to ``kind``, or ParameterError naming the parameter and the allowed values."""
+        bad = ParameterError(f"{self.name} = {value!r}: expected {self.allowed()}")
+        if self.kind is bool:
+            if not isinstance(value, bool):
+                raise bad
+            return value
+        if self.kind is str:
+            if not isinstance(value, str) or (self.choices and value not in self.choices):
+                raise bad
+            return value
+        if self.kind is list:
+            if value is None:
+                return []
+            if not all(isinstance(v, str) for v in value):
+                raise bad
+            return list(value)
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise bad
+        if self.kind is int:
+            if isinstance(value, float) and not value.is_integer():
+                raise bad
+            value = int(value)
+        else:
+            value = float(value)
+            if not math.isfinite(value):
+                raise bad
+        if self.lo is not None and (value <= self.lo if self.lo_open else value < self.lo):
+            raise bad
+        if self.hi is not None and (value >= self.hi if self.hi_open else value > self.hi):
+            raise bad
+        return value
+
+
+def _descriptor(description: str, unit: str, allowed: str, kind: type, lo: Any, hi: Any, read_only: bool) -> Any:
+    descriptor = ParameterDescriptor(
+        description=f"{description} [{unit}]" if unit not in ("", "-") else description,
+        additional_constraints=allowed,
+        read_only=read_only,
+        # ints are accepted for floats (-p tether.length:=900) and converted by the validation
+        dynamic_typing=kind is float,
+    )
+    if kind is float and lo is not None and hi is not None:
+        descriptor.floating_point_range = [FloatingPointRange(from_value=float(lo), to_value=float(hi), step=0.0)]
+    elif kind is int and lo is not None and hi is not None:
+        descriptor.integer_range = [IntegerRange(from_value=int(lo), to_value=int(hi), step=1)]
+    return descriptor
+
+
+class ParameterSet:
+    """Declares and validates a node's parameters (see the module docstring).
+
+    ``physics``: dotted keys or whole sections of the parameter tree the node uses (e.g.
+    ``["wind", "gust", "turbulence", "sim.dt"]``; None: all). ``own``: the node's own parameters.
+    ``on_change(changes)`` receives ``{name: value}`` after a run-time change was accepted;
+    :attr:`params` and :attr:`values` are already updated then.
+    """
+
+    def __init__(
+        self,
+        node: Node,
+        own: Sequence[NodeParameter],
+        physics: Iterable[str] | None = None,
+        on_change: Callable[[dict[str, Any]], None] | None = None,
+    ) -> None:
+        self._node = node
+        self._own = {p.name: p for p in own}
+        self._on_change = on_change
+        specs = parameter_specs()
+        selection = None if physics is None else list(physics)
+        self._physics = {
+            s.name: s
+            for s in specs
+            if selection is None or s.name in selection or s.name.split(".")[0] in selection
+        }
+        try:
+            base = load_params()
+        except ParameterError as exc:
+            raise StartupParameterError(str(exc)) from None
+        defaults = _flat(base)
+        values: dict[str, Any] = {}
+        for name, spec in self._physics.items():
+            descriptor = _descriptor(spec.doc, spec.unit, spec.allowed, spec.kind, spec.lo, spec.hi, False)
+            values[name] = self._declare(name, defaults[name], descriptor, spec.allowed)
+        own_values: dict[str, Any] = {}
+        for name, p in self._own.items():
+            descriptor = _descriptor(p.description, p.unit, p.allowed(), p.kind, p.lo, p.hi, p.read_only)
+            default = Parameter.Type.STRING_ARRAY if p.kind is list and not p.default else p.default
+            raw = self._declare(name, default, descriptor, p.allowed())
+            try:
+                own_values[name] = p.check(raw)
+            except ParameterError as exc:
+                raise StartupParameterError(str(exc)) from None
+        try:
+            self.params: Params = with_overrides(base, values)
+        except ParameterError as exc:
+            raise StartupParameterError(str(exc)) from None
+        self.values: dict[str, Any] = own_values
+        node.add_on_set_parameters_callback(self._validate)
+        node.add_post_set_parameters_callback(self._apply)
+
+    def _declare(self, name: str, default: Any, descriptor: Any, allowed: str) -> Any:
+        try:
+            return self._node.declare_parameter(name, default, descriptor).value
+        except (InvalidParameterValueException, InvalidParameterTypeException) as exc:
+            raise StartupParameterError(f"{name}: {exc}; expected {allowed}") from None
+
+    def __getitem__(self, name: str) -> Any:
+        return self.values[name]
+
+    def _check(self, parameters: Sequence[Parameter]) -> tuple[Params, dict[str, Any]]:
+        physics: dict[str, Any] = {}
+        own: dict[str, Any] = {}
+        for parameter in parameters:
+            if parameter.name in self._physics:
+                physics[parameter.name] = parameter.value
+            elif parameter.name in self._own:
+                own[parameter.name] = self._own[parameter.name].check(parameter.value)
+        params = with_overrides(self.params, physics) if physics else self.params
+        return params, own
+
+    def _validate(self, parameters: list[Parameter]) -> SetParametersResult:
+        try:
+            self._check(parameters)
+        except ParameterError as exc:
+            return SetParametersResult(successful=False, reason=str(exc))
+        return SetParametersResult(successful=True)
+
+    def _apply(self, parameters: list[Parameter]) -> None:
+        params, own = self._check(parameters)
+        self.params = params
+        self.values.update(own)
+        changes = {p.name: p.value for p in parameters if p.name in self._physics or p.name in self._own}
+        if changes and self._on_change is not None:
+            self._on_change(changes)
+
+
+def _flat(params: Params) -> dict[str, Any]:
+    return flatten({name: getattr(params, name) for name in params.__dataclass_fields__})
+
+
+def physics_value(params: Params, dotted: str) -> Any:
+    """``params`` at a dotted key such as 'tether.breaking_load'."""
+    section, key = dotted.split(".")
+    return getattr(getattr(params, section), key)
+

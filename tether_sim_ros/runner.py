@@ -1,0 +1,79 @@
+"""``main()`` for the suite's nodes: init, spin, orderly Ctrl-C / SIGTERM handling, exit status.
+
+Exit status: 0 after Ctrl-C, SIGTERM or a node that finished its run (``duration``); 2 for an
+invalid parameter at start (:class:`~tether_sim_ros.parameters.StartupParameterError`, one line on
+stderr naming it); 1 when the node cannot start for another reason (:class:`StartupError`).
+"""
+
+from __future__ import annotations
+
+import signal
+import sys
+from collections.abc import Callable, Sequence
+from typing import Any
+
+import rclpy
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.signals import SignalHandlerOptions
+
+from .parameters import StartupParameterError
+
+__all__ = ["StartupError", "run_node"]
+
+
+class StartupError(Exception):
+    """The node cannot start (not a parameter problem: e.g. no trim); exit status 1."""
+
+
+def run_node(
+    factory: Callable[[], Node],
+    name: str,
+    args: Sequence[str] | None = None,
+    own_signals: bool = False,
+) -> int:
+    """Create the node from ``factory`` and spin it until it is done or stopped; returns the exit status.
+
+    A node with a ``done`` future (``rclpy.task.Future``) is spun until that completes. With
+    ``own_signals`` (the recorder, which must close its file) rclpy's SIGINT/SIGTERM handlers are
+    not installed: the signals complete ``node.done`` instead, and the node's ``close()`` runs
+    before shutdown.
+    """
+    options = SignalHandlerOptions.NO if own_signals else SignalHandlerOptions.ALL
+    rclpy.init(args=None if args is None else list(args), signal_handler_options=options)
+    node: Any = None
+    executor = SingleThreadedExecutor()
+    try:
+        try:
+            node = factory()
+        except StartupParameterError as exc:
+            print(f"{name}: error: {exc}", file=sys.stderr, flush=True)
+            return 2
+        except StartupError as exc:
+            print(f"{name}: error: {exc}", file=sys.stderr, flush=True)
+            return 1
+        done = getattr(node, "done", None)
+        if own_signals:
+
+            def stop(signum: int, _frame: Any) -> None:
+                if done is not None and not done.done():
+                    done.set_result(0)
+
+            signal.signal(signal.SIGINT, stop)
+            signal.signal(signal.SIGTERM, stop)
+        executor.add_node(node)
+        if done is None:
+            executor.spin()
+        else:
+            executor.spin_until_future_complete(done)
+        return int(done.result() or 0) if done is not None and done.done() else 0
+    except (KeyboardInterrupt, ExternalShutdownException):
+        return 0
+    finally:
+        if node is not None:
+            close = getattr(node, "close", None)
+            if close is not None:
+                close()
+            executor.shutdown(timeout_sec=1.0)
+            node.destroy_node()
+        rclpy.try_shutdown()

@@ -1,0 +1,82 @@
+"""Real-time pacing of a fixed-step simulation, with the overrun bookkeeping it reports.
+
+Step ``k`` (to simulated time ``k dt``) is due when the wall clock reaches ``t0 + k dt``; its
+*latency* is how much later its outputs were ready. A step whose latency exceeds one ``dt`` is an
+*overrun* (a deadline missed by a whole step). When the simulation falls more than
+``max_catchup`` steps behind, the schedule itself is moved (a *slip*): the simulator never bursts
+through a backlog, so its outputs stay close to the wall clock. No ROS import.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+__all__ = ["RealTimePacer"]
+
+
+@dataclass
+class RealTimePacer:
+    """Which steps are due now, and the latency statistics of the steps taken."""
+
+    dt: float
+    max_catchup: int = 3
+    t0: float | None = None  # monotonic time (s) of step 0
+    steps: int = 0  # steps taken since t0
+    overruns: int = 0
+    slips: int = 0
+    slipped_s: float = 0.0
+    latency_max_s: float = 0.0
+    latency_sum_s: float = 0.0
+    compute_max_s: float = 0.0
+    compute_sum_s: float = 0.0
+
+    def start(self, now: float | None = None) -> None:
+        """Step 0 is now."""
+        self.t0 = time.monotonic() if now is None else now
+        self.steps = 0
+
+    def due(self, now: float | None = None) -> int:
+        """How many steps to take now (0 .. max_catchup); moves the schedule if further behind."""
+        if self.t0 is None:
+            return 0
+        now = time.monotonic() if now is None else now
+        # a tick may come a hair before its step time (timer phase vs t0): 2 % of a step early is on time
+        wanted = math.floor((now - self.t0) / self.dt + 0.02) - self.steps
+        if wanted > self.max_catchup:
+            skipped = wanted - self.max_catchup
+            self.t0 += skipped * self.dt
+            self.slips += 1
+            self.slipped_s += skipped * self.dt
+            wanted = self.max_catchup
+        return max(0, wanted)
+
+    def record(self, compute_s: float, now: float | None = None) -> float:
+        """Book one step just finished (it took ``compute_s``); returns its latency (s)."""
+        now = time.monotonic() if now is None else now
+        self.steps += 1
+        latency = now - (self.t0 or now) - self.steps * self.dt
+        latency = max(0.0, latency)
+        self.latency_max_s = max(self.latency_max_s, latency)
+        self.latency_sum_s += latency
+        self.compute_max_s = max(self.compute_max_s, compute_s)
+        self.compute_sum_s += compute_s
+        if latency > self.dt:
+            self.overruns += 1
+        return latency
+
+    def summary(self) -> dict[str, str]:
+        """The figures for /diagnostics (strings)."""
+        n = max(1, self.steps)
+        return {
+            "steps": str(self.steps),
+            "overruns": str(self.overruns),
+            "overrun_fraction": f"{self.overruns / n:.4f}",
+            "latency_mean_ms": f"{1e3 * self.latency_sum_s / n:.2f}",
+            "latency_max_ms": f"{1e3 * self.latency_max_s:.2f}",
+            "step_compute_mean_ms": f"{1e3 * self.compute_sum_s / n:.2f}",
+            "step_compute_max_ms": f"{1e3 * self.compute_max_s:.2f}",
+            "slips": str(self.slips),
+            "slipped_s": f"{self.slipped_s:.2f}",
+        }
