@@ -122,7 +122,7 @@ def test_pose_carries_the_model_pitch_in_ros_conventions(suite):
 
 
 def test_readme_ground_station_example(suite):
-    text = (ROOT / "docs" / "ros.md").read_text()
+    text = (ROOT / "README.md").read_text()
     block = re.search(r"<!-- example:start -->\s*```python\n(.*?)```", text, re.S).group(1)
     assert len([line for line in block.splitlines() if line.strip()]) <= 10
     script = suite.graph.workdir / "ground_station.py"

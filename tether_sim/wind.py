@@ -797,6 +797,10 @@ class RecordedWind:
         self.mean_wind_z = float(np.trapezoid(vertical, times) / span)
         speed = self.mean_wind_x if convection_speed is None else convection_speed
         self.convection_speed = _convection_speed(speed, "recorded wind")
+        self._set_reference(reference_x, gusts_on_tether)
+
+    def _set_reference(self, reference_x: float | None, gusts_on_tether: bool) -> None:
+        """Where the gust output is taken (default: where the record was measured), and the tether switch."""
         self.reference_x = (
             self.measured_at_x
             if reference_x is None
@@ -873,14 +877,7 @@ class StreamingWind(RecordedWind):
         self.mean_wind_z = 0.0
         speed = mean.speed if convection_speed is None else convection_speed
         self.convection_speed = _convection_speed(speed, "streamed wind record")
-        self.reference_x = (
-            self.measured_at_x
-            if reference_x is None
-            else _number("reference_x", reference_x, -MAX_ABS_POSITION_M, MAX_ABS_POSITION_M)
-        )
-        if not isinstance(gusts_on_tether, bool):
-            raise ValueError(f"gusts_on_tether = {gusts_on_tether!r}: expected True or False")
-        self.gusts_on_tether = gusts_on_tether
+        self._set_reference(reference_x, gusts_on_tether)
         self._buffer = np.empty((3, max(int(capacity), 16)))
         self._start = 0
         self._stop = 0
