@@ -196,8 +196,9 @@ class AerostatNode(Node):
         self._clock_pub.publish(fill(Clock(), clock_message(self._time_ns(t))[1]))
 
     def _remind(self) -> None:
-        """Fast mode, no wind for a while: announce the clock again (a gust node may have missed it)."""
-        if self._failure or self.done.done() or time.monotonic() - self._announced_at < 1.0:
+        """Fast mode, no wind for 3 s of wall time: announce the clock again (a gust node may have missed
+        it). The repeat has the same stamp; it is the one message that can differ between two runs."""
+        if self._failure or self.done.done() or time.monotonic() - self._announced_at < 3.0:
             return
         self.get_logger().warning(
             f"waiting for /wind stamped {self._announced:.3f} s (is gust_node running with use_sim_time:=true?)",

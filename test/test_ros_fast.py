@@ -73,6 +73,10 @@ def tension_series(bag: Path) -> tuple[np.ndarray, np.ndarray]:
     return np.array(stamps), np.array(tensions), np.array(peaks)
 
 
+def _without_repeats(messages: list) -> list:
+    return [m for i, m in enumerate(messages) if i == 0 or m != messages[i - 1]]
+
+
 def test_fast_mode_is_reproducible(graph):
     args = ("-p", "model:=turbulence", "-p", "turbulence.seed:=7")
     first = run_fast(graph, "turbulence_a", 8.0, gust_args=args)
@@ -83,6 +87,10 @@ def test_fast_mode_is_reproducible(graph):
         if topic == "/diagnostics":
             continue
         one, two = decoded(first, topic, until_s=8.0), decoded(second, topic, until_s=8.0)
+        if topic == "/clock":
+            # a simulator kept waiting for its wind (> 3 s of wall time, e.g. on a loaded machine)
+            # announces the same clock again; a repeat carries no new time, so repeats are dropped
+            one, two = _without_repeats(one), _without_repeats(two)
         assert len(one) == len(two) > 0, topic
         assert one == two, topic
     loads = [[s for s in m.status if s.name.endswith("tether load")] for m in decoded(first, "/diagnostics")]
