@@ -136,12 +136,19 @@ def test_top_node_follows_the_confluence_point_for_an_hour() -> None:
 
 
 def test_gusts_on_the_hull_only_switch() -> None:
-    """With wind.gusts_on_tether false the tether sees only the mean wind: a different (smaller-drag-change)
-    response, while the hull's own gust is the same."""
+    """With wind.gusts_on_tether false the tether sees only the mean wind: a different response, while
+    the hull's own gust is the same. With it true the run starts early enough for the gust to cross
+    the anchor after the start (the frozen field reaches the anchor x_hull/U before the hull)."""
     on = run_discrete(load_params(), duration=12.0)
     off = run_discrete(with_overrides(load_params(), {"wind.gusts_on_tether": False}), duration=12.0)
-    assert np.array_equal(on.columns["gust_w_mps"], off.columns["gust_w_mps"])
-    assert not np.allclose(on.columns["tension_top_N"], off.columns["tension_top_N"])
+    x_hull, speed = on.summary["downwind_offset_trim_m"], on.summary["wind_mps"]
+    assert on.summary["lead_in_start_s"] <= on.summary["gust_start_s"] - x_hull / speed - 1.0 + 1e-9
+    assert off.summary["lead_in_start_s"] == 0.0
+    common = on.columns["t_s"] >= -1e-9
+    assert np.allclose(on.columns["t_s"][common], off.columns["t_s"])
+    # the same gust at the hull (the step times differ by round-off: -23.4 + k dt against k dt)
+    assert np.allclose(on.columns["gust_w_mps"][common], off.columns["gust_w_mps"], rtol=0, atol=1e-9)
+    assert not np.allclose(on.columns["tension_top_N"][common], off.columns["tension_top_N"])
 
 
 def test_linear_stability_predicts_the_nonlinear_growth() -> None:

@@ -18,6 +18,8 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from .cable import CableSolverError
 from .params import ParameterError, Params, flatten, load_params, parameter_specs, with_overrides
 from .scenarios import PrescribedMotion, run_prescribed_motion, static_cable
@@ -432,8 +434,12 @@ def _cmd_figures(args: argparse.Namespace) -> dict[str, Any]:
         with open(out / f"{name}.csv", "w", newline="", encoding="utf-8") as stream:
             writer = csv.writer(stream)
             writer.writerow(["t_s", *[f"tension_top_N[{key}={v:g}]" for v in values]])
-            for i, t in enumerate(results[0].columns["t_s"]):
-                writer.writerow([f"{t:.6g}", *[f"{r.columns['tension_top_N'][i]:.8g}" for r in results]])
+            # the runs' lead-ins differ (the hull's trimmed position does): a common grid from the latest start
+            first = max(float(r.columns["t_s"][0]) for r in results)
+            grid = results[0].columns["t_s"][results[0].columns["t_s"] >= first - 1e-9]
+            series = [np.interp(grid, r.columns["t_s"], r.columns["tension_top_N"]) for r in results]
+            for i, t in enumerate(grid):
+                writer.writerow([f"{t:.6g}", *[f"{column[i]:.8g}" for column in series]])
         with open(out / f"{name}_peaks.csv", "w", newline="", encoding="utf-8") as stream:
             writer = csv.writer(stream)
             writer.writerow([key, "tension_top_trim_N", "tension_top_max_N", "tension_top_min_N", "time_of_max_s"])

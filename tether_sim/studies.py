@@ -95,11 +95,14 @@ class RunResult:
 
 def _record(system: CoupledSystem, wind: WindField, duration: float,
             progress: Callable[[float], None] | None = None,
-            telemetry_sink: Callable[[Telemetry], None] | None = None) -> tuple[dict[str, Array], dict[str, Any]]:
-    """Step ``system`` for ``duration`` seconds, recording every step; also returns the ground report
-    (how often, when first and how deep the tether went below the anchor, with ``sim.below_anchor: warn``)."""
+            telemetry_sink: Callable[[Telemetry], None] | None = None,
+            start_time: float = 0.0) -> tuple[dict[str, Array], dict[str, Any]]:
+    """Step ``system`` from trim at ``start_time`` (s, a multiple of the step, <= 0) to ``duration``,
+    recording every step; also returns the ground report (how often, when first and how deep the
+    tether went below the anchor, with ``sim.below_anchor: warn``)."""
     dt = system.sim.dt
-    n_steps = max(1, math.ceil(duration / dt - 1e-9))
+    system.reset(start_time)
+    n_steps = max(1, math.ceil((duration - start_time) / dt - 1e-9))
     out = {name: np.empty(n_steps + 1) for name in TIMESERIES_COLUMNS}
 
     def store(i: int) -> None:
@@ -148,7 +151,7 @@ def _record(system: CoupledSystem, wind: WindField, duration: float,
     ground = {"events": 0, "first_s": math.inf, "deepest_m": 0.0}
     store(0)
     for k in range(1, n_steps + 1):
-        system.step(min(k * dt, duration) - system.time)
+        system.step(min(start_time + k * dt, duration) - system.time)
         store(k)
         if progress is not None and (k % 200 == 0 or k == n_steps):
             progress(k / n_steps)
@@ -196,12 +199,24 @@ def run_discrete(
     progress: Callable[[float], None] | None = None,
     telemetry_sink: Callable[[Telemetry], None] | None = None,
 ) -> RunResult:
-    """The one-cosine gust of ``params.gust`` (onset at the hull at ``gust.start``) from trim."""
+    """The one-cosine gust of ``params.gust`` (onset at the hull at ``gust.start``) from trim.
+
+    The gust is a frozen pattern carried downwind: with ``wind.gusts_on_tether`` it passes the
+    anchor ``x_hull / U`` (about 27 s at 20 m/s) before the hull. When ``gust.start`` is shorter than
+    that, the run starts at trim before t = 0 (a lead-in, at a negative time: a whole number of steps,
+    1 s before the front reaches the anchor), so that the whole tether meets the whole gust; the
+    records include the lead-in. Otherwise it starts at t = 0.
+    """
     system = CoupledSystem.at_trim(params, kind="discrete")
     wind = system.wind
-    assert isinstance(wind, WindField)
+    assert isinstance(wind, WindField) and wind.gust is not None
+    start_time = 0.0
+    if wind.gusts_on_tether:
+        front_at_anchor = wind.gust.onset_time - wind.gust.reference_x / wind.gust.convection_speed
+        if front_at_anchor < 1.0:
+            start_time = -math.ceil((1.0 - front_at_anchor) / params.sim.dt) * params.sim.dt
     started = time.perf_counter()
-    columns, ground_report = _record(system, wind, duration, progress, telemetry_sink)
+    columns, ground_report = _record(system, wind, duration, progress, telemetry_sink, start_time)
     tension = columns["tension_top_N"]
     i_max, i_min = int(np.argmax(tension)), int(np.argmin(tension))
     summary = {
@@ -210,7 +225,8 @@ def run_discrete(
         "gust_speed_mps": params.gust.speed,
         "gust_length_m": params.gust.length,
         "gust_start_s": params.gust.start,
-        "gust_passage_s": wind.gust.passage_time if wind.gust is not None else math.nan,
+        "gust_passage_s": wind.gust.passage_time,
+        "lead_in_start_s": start_time,
         "duration_s": duration,
         "tension_top_max_N": float(tension[i_max]),
         "tension_top_min_N": float(tension[i_min]),

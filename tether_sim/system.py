@@ -197,9 +197,9 @@ class CoupledSystem:
         return cls(params, trim_state, wind)
 
     # -- state --------------------------------------------------------------------------------
-    def reset(self) -> None:
-        """Back to the trimmed state at time 0."""
-        self.time = 0.0
+    def reset(self, start_time: float = 0.0) -> None:
+        """Back to the trimmed state, at ``start_time`` (s; default 0)."""
+        self.time = float(start_time)
         self.Y = self.trim.tether.Y.copy()
         self.X = self.trim.hull_state.copy()
         self._history: list[tuple[Array, float]] = []  # earlier [Y, X] levels and the steps from them
