@@ -513,6 +513,15 @@ def residual_scale(props: CableProperties, dt: float) -> Array:
     return np.concatenate(([1.0, 1.0], np.tile(box, props.nodes - 1), [1.0, 1.0]))
 
 
+def end_forces(Y: Array, props: CableProperties) -> tuple[Array, Array]:
+    """Forces (N, ground frame) of the tether on what holds its ends: on the body at the top,
+    ``-T_top t_top``, and on the anchor/winch, ``+T_0 t_0`` (each end's own tension and tangent)."""
+    T_top, T_anchor = tension(Y[[-1, 0], EPS], props)
+    top = -T_top * np.array([math.cos(Y[-1, PHI]), math.sin(Y[-1, PHI])])
+    anchor = T_anchor * np.array([math.cos(Y[0, PHI]), math.sin(Y[0, PHI])])
+    return top, anchor
+
+
 def extrapolate(current: Array, history: list[tuple[Array, float]], dt: float) -> Array:
     """Newton's first guess for the next level: the polynomial through the last levels, at ``dt`` ahead.
 
@@ -592,15 +601,11 @@ class Tether:
 
     def top_force_on_body(self) -> Array:
         """Force (N, ground frame) the tether exerts on the body at its top: -T t_top."""
-        T = self.tensions()[-1]
-        phi = self.Y[-1, PHI]
-        return -T * np.array([math.cos(phi), math.sin(phi)])
+        return end_forces(self.Y, self.props)[0]
 
     def anchor_force_on_ground(self) -> Array:
         """Force (N, ground frame) the tether exerts on the anchor/winch: +T t_anchor."""
-        T = self.tensions()[0]
-        phi = self.Y[0, PHI]
-        return T * np.array([math.cos(phi), math.sin(phi)])
+        return end_forces(self.Y, self.props)[1]
 
     def environment(self, Y: Array, t: float) -> Environment:
         x, z = node_positions(Y, self.props)

@@ -22,7 +22,7 @@ import numpy as np
 
 from .cable import CableSolverError
 from .params import ParameterError, Params, flatten, load_params, parameter_specs, with_overrides
-from .scenarios import PrescribedMotion, run_prescribed_motion, static_cable
+from .scenarios import PrescribedMotion, Statistics, run_prescribed_motion, static_cable
 from .statics import StaticsError
 from .studies import GroundClearanceError
 from .system import CoupledSolverError, TrimError
@@ -252,8 +252,8 @@ def _cmd_cable(args: argparse.Namespace) -> dict[str, Any]:
     summary = _static_summary(result.static)
     summary.update(
         {
-            "tension_top": _stats(result.tension_top_N),
-            "tension_ground": _stats(result.tension_ground_N),
+            "tension_top": Statistics.of(result.tension_top_N).as_dict(),
+            "tension_ground": Statistics.of(result.tension_ground_N).as_dict(),
             "top_position_error_max_m": result.top_position_error_max_m,
             "duration_s": args.duration,
             "dt_s": params.sim.dt,
@@ -506,15 +506,6 @@ def _cmd_bag_repair(args: argparse.Namespace) -> dict[str, Any]:
         "source_bytes": result.source_bytes,
         "output_bytes": result.output_bytes,
         "truncation": result.error,
-    }
-
-
-def _stats(samples: Any) -> dict[str, float]:
-    return {
-        "mean": float(samples.mean()),
-        "std": float(samples.std()),
-        "min": float(samples.min()),
-        "max": float(samples.max()),
     }
 
 

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
@@ -84,7 +84,6 @@ class MotionResult:
     newton_iterations: int
     steps: int
     subdivisions: int
-    extra: dict[str, float] = field(default_factory=dict)
 
     @property
     def top_position_error_max_m(self) -> float:

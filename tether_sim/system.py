@@ -48,6 +48,7 @@ from .cable import (
     StepStats,
     banded_jacobian,
     constitutive,
+    end_forces,
     extrapolate,
     node_positions,
     residual_and_terms,
@@ -66,7 +67,7 @@ from .hull import (
 )
 from .newton import NewtonConvergenceError, NewtonSettings, newton_solve
 from .params import Params
-from .statics import StaticShape, static_from_top
+from .statics import StaticShape, anchor_clearance, static_from_top
 from .telemetry import Telemetry
 from .wind import MeanWind, WindField, WindModel
 
@@ -152,7 +153,7 @@ def solve_trim(params: Params, max_iterations: int = 60) -> TrimState:
         previous, height = wind_speed, float(cm[1])
     else:
         raise TrimError(f"trim did not settle in {max_iterations} density/altitude iterations")
-    lowest = float(np.min(shape.z))
+    lowest = anchor_clearance(shape)
     if lowest < -1e-6 or shape.angle_ground < 0.0:
         raise TrimError(
             f"blown down: at wind {wind_speed:g} m/s the trimmed tether leaves the anchor "
@@ -343,7 +344,7 @@ class CoupledSystem:
         wa_x, wa_z = self.wind.velocity(np.array([0.0]), np.array([0.0]), self.time)
         vx, vz = body_to_ground(X[2], X[3], X[4])
         alpha = float(air_data(X, wind_hull)[0])
-        top, bottom = Y[-1], Y[0]
+        on_hull, on_anchor = end_forces(Y, self.props)
         return Telemetry(
             time_s=self.time,
             hull_position_m=(float(X[0]), float(X[1])),
@@ -353,14 +354,8 @@ class CoupledSystem:
             body_velocity_mps=(float(X[3]), float(X[4])),
             alpha_deg=math.degrees(alpha),
             confluence_point_m=(float(cp[0]), float(cp[1])),
-            tether_force_on_hull_N=(
-                -float(tensions[-1]) * math.cos(top[PHI]),
-                -float(tensions[-1]) * math.sin(top[PHI]),
-            ),
-            tether_force_on_anchor_N=(
-                float(tensions[0]) * math.cos(bottom[PHI]),
-                float(tensions[0]) * math.sin(bottom[PHI]),
-            ),
+            tether_force_on_hull_N=(float(on_hull[0]), float(on_hull[1])),
+            tether_force_on_anchor_N=(float(on_anchor[0]), float(on_anchor[1])),
             tension_top_N=float(tensions[-1]),
             tension_ground_N=float(tensions[0]),
             node_positions_m=np.column_stack((x, z)),
