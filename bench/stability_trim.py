@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Linear stability of the trimmed aerostat and tether, against the mean wind, for both geometries.
 
-For each wind the coupled step is linearised about trim (``tether_sim.studies.trim_modes``) and the
+For each wind the coupled step is linearised about trim (``tether_sim.linear.trim_modes``) and the
 least-damped mode reported: growth rate (1/s, > 0: the trim is unstable) and frequency (Hz).
 
     python bench/stability_trim.py [--out bench/results_stability.json]
@@ -13,8 +13,8 @@ import argparse
 import json
 from pathlib import Path
 
+from tether_sim.linear import trim_modes
 from tether_sim.params import load_params
-from tether_sim.studies import trim_modes
 from tether_sim.system import TrimError
 
 ROOT = Path(__file__).resolve().parent.parent

@@ -159,7 +159,7 @@ def test_linear_stability_predicts_the_nonlinear_growth() -> None:
     must grow at the linear rate: between windows 50 s apart, within 25 % of the rate (the
     envelope of a single mode is exact up to the other, decaying modes and the gust's own transient).
     """
-    from tether_sim.studies import trim_modes
+    from tether_sim.linear import trim_modes
 
     params = load_params(overrides={"wind.speed": 22.5})
     mode = trim_modes(params)[0]

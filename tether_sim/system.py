@@ -210,6 +210,24 @@ class CoupledSystem:
     def set_wind(self, wind: WindModel) -> None:
         self.wind = wind
 
+    @property
+    def state_vector(self) -> Array:
+        """A copy of the whole state ``z = [Y_0 .. Y_{N-1}, X]`` (tether nodes, then the hull), as Newton sees it."""
+        return np.concatenate((self.Y.ravel(), self.X))
+
+    @state_vector.setter
+    def state_vector(self, z: Array) -> None:
+        z = np.asarray(z, dtype=float)
+        if z.shape != (self._n_cable + HULL_STATES,):
+            raise ValueError(f"state vector of shape {z.shape}: expected ({self._n_cable + HULL_STATES},)")
+        self.Y = z[: self._n_cable].reshape(-1, 4).copy()
+        self.X = z[self._n_cable :].copy()
+
+    @property
+    def unknown_scales(self) -> Array:
+        """Typical size of each unknown of :attr:`state_vector` (m/s, rad, strain x 1e-3; hull SI units)."""
+        return 1.0 / self._update_scale
+
     # -- inputs at a level --------------------------------------------------------------------
     def _tether_environment(self, Y: Array, t: float) -> Environment:
         x, z = node_positions(Y, self.props)

@@ -1,0 +1,66 @@
+"""The linearised coupled step: its transfer function and the spectral prediction of turbulence statistics."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from tether_sim.linear import linearise, spectral_tension
+from tether_sim.params import load_params, with_overrides
+from tether_sim.studies import run_turbulence
+
+
+def test_spectral_std_predicts_the_time_domain_run() -> None:
+    """sum |H|^2 S df on the run's harmonic grid gives the std of a nonlinear turbulence run.
+
+    Default geometry, 17.5 m/s (stable trim), sigma_w 0.3 m/s, 600 s, gusts on the tether's nodes
+    (the default). What separates the two numbers: the response's nonlinearity (gust angles of a
+    few hundredths of a radian), the run's start from trim instead of on the periodic response, and
+    the linear interpolation of the synthesised gust samples; together measured at 0.1 % here. The
+    bound, 1 %, sits well under the smallest modelled effect the estimate must carry: the gust load
+    on the tether's nodes, which raises the std by about 5 % at this wind (asserted below: the
+    hull-only estimate must miss the run by more than 2.5 %). It also catches any factor error
+    in the spectrum's conversion (1/U: x 4.2 here) or in Veers' amplitudes (sqrt 2).
+    """
+    params = load_params(
+        overrides={"wind.speed": 17.5, "turbulence.sigma": 0.3, "turbulence.duration": 600.0, "turbulence.seed": 5}
+    )
+    estimate = spectral_tension(params)
+    run = run_turbulence(params).summary
+    assert run["gust_sigma_simulated_mps"] == pytest.approx(estimate.gust_sigma_mps, rel=1e-9)
+    assert run["tension_top_std_N"] == pytest.approx(estimate.tension_top_std_N, rel=0.01)
+    assert run["tension_ground_std_N"] == pytest.approx(estimate.tension_ground_std_N, rel=0.01)
+    assert run["tension_top_mean_N"] == pytest.approx(estimate.tension_top_N, rel=0.01)
+    hull_only = spectral_tension(with_overrides(params, {"wind.gusts_on_tether": False}))
+    assert abs(hull_only.tension_top_std_N / run["tension_top_std_N"] - 1.0) > 0.025
+
+
+def test_transfer_function_equals_the_direct_solve() -> None:
+    """The modal evaluation of H equals c (E I - A)^{-1} sum_i (B_old + E B_new) e^{-i omega tau} (to 1e-8)."""
+    lin = linearise(load_params(overrides={"wind.speed": 12.5, "tether.nodes": 11}))
+    n = lin.transition.shape[0]
+    frequencies = np.array([0.0, 0.003, 0.07, 0.45, 1.3])
+    modal = lin.response(frequencies)
+    for f, h in zip(frequencies, modal, strict=True):
+        shift = np.exp(2j * math.pi * f * lin.dt)
+        forcing = (lin.gust_old + shift * lin.gust_new) @ np.exp(-2j * math.pi * f * lin.delays_s)
+        direct = lin.outputs["tension_top"] @ np.linalg.solve(shift * np.eye(n) - lin.transition, forcing)
+        assert abs(h - direct) <= 1e-8 * abs(direct)
+    # node inputs are delayed by their downwind distance from the hull, over the mean wind
+    assert lin.delays_s[0] == 0.0 and lin.delays_s[1] < 0.0  # the anchor is upwind of the hull
+    assert lin.delays_s.size == 1 + 11
+
+
+def test_unstable_trim_has_no_spectral_estimate() -> None:
+    """Default geometry at 27.5 m/s: the trim is dynamically unstable (README); the estimate says so."""
+    params = load_params(overrides={"wind.speed": 27.5, "turbulence.duration": 600.0})
+    with pytest.raises(ValueError, match="dynamically unstable"):
+        spectral_tension(params)
+
+
+def test_longitudinal_turbulence_is_refused() -> None:
+    params = load_params(overrides={"turbulence.longitudinal": True})
+    with pytest.raises(ValueError, match="vertical turbulence only"):
+        spectral_tension(params)
