@@ -137,9 +137,52 @@ def test_table3_and_figures_run_short(tmp_path) -> None:
         (["turbulence", "--seeds", "0", "--out", "/tmp/x"], "--seeds 0"),
         (["table3", "--jobs", "0", "--out", "/tmp/x"], "--jobs 0"),
         (["trim", "--wind", "500"], "wind.speed = 500.0: expected a number in [0, 80]"),
+        (["spectral", "--sigma", "0"], "--sigma 0: expected a gust intensity > 0 m/s"),
+        (["spectral", "--table3"], "--table3 writes DIR/spectral_table3.csv: give --out DIR"),
     ],
 )
 def test_study_commands_reject_bad_values(args: list[str], fragment: str) -> None:
     result = _run(*args)
     assert result.returncode == 2, result.stderr
     assert fragment in result.stderr.splitlines()[-1]
+
+
+def test_spectral_writes_the_prediction_and_the_transfer_function(tmp_path) -> None:
+    out = tmp_path / "spectral"
+    result = _run(
+        "spectral", "--wind", "12.5", "--sigma", "0.9", "--duration", "600", "--set", "tether.nodes=11",
+        "--out", str(out), "--json",
+    )
+    assert result.returncode == 0, result.stderr
+    summary = json.loads(result.stdout)
+    assert summary == json.loads((out / "summary.json").read_text())
+    # the band-limited intensity of a 0.9 m/s target on a 600 s grid, and a positive predicted spread
+    assert 0.8 < summary["gust_sigma_simulated_mps"] < 0.9
+    assert 0.0 < summary["tension_top_std_N"] < summary["tension_top_trim_N"]
+    assert summary["least_damped_mode"]["growth_rate_per_s"] < 0.0
+    rows = (out / "transfer.csv").read_text().splitlines()
+    assert rows[0].startswith("frequency_hz,gust_psd_m2ps2_per_hz,tension_top_gain_N_per_mps")
+    assert len(rows) == 1 + 600  # harmonics 1/600 .. 1 Hz
+    assert (out / "spectral.png").stat().st_size > 10_000
+
+
+def test_spectral_refuses_an_unstable_trim() -> None:
+    result = _run("spectral", "--wind", "32.5", "--duration", "600", "--set", "tether.nodes=11")
+    assert result.returncode == 1
+    assert "dynamically unstable" in result.stderr.splitlines()[-1]
+
+
+def test_spectral_table3_scales_with_sigma_and_reports_unstable_winds(tmp_path) -> None:
+    out = tmp_path / "st3"
+    result = _run("spectral", "--table3", "--duration", "600", "--set", "tether.nodes=11", "--out", str(out), "--json")
+    assert result.returncode == 0, result.stderr
+    rows = json.loads((out / "spectral_table3.json").read_text())
+    assert len(rows) == 24
+    by_key = {(r["gust_sigma_target_mps"], r["wind_mps"]): r for r in rows}
+    # a linear response: the 2.5 m/s row is the 0.9 m/s row times 2.5 / 0.9, to round-off
+    low, high = by_key[(0.9, 12.5)], by_key[(2.5, 12.5)]
+    assert high["tension_top_std_N"] == pytest.approx(low["tension_top_std_N"] * 2.5 / 0.9, rel=1e-12)
+    assert not low["error"] and low["published_tension_top_std_N"] == 436.0
+    # the default geometry's trim is dynamically unstable at 32.5 m/s (README): said per row, not hidden
+    assert "dynamically unstable" in by_key[(0.9, 32.5)]["error"]
+    assert json.loads(result.stdout)["failed"] >= 5

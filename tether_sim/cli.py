@@ -114,7 +114,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _add_study_commands(commands: Any) -> None:
-    """trim, discrete, turbulence, table3, figures: the coupled aerostat-tether model."""
+    """trim, discrete, turbulence, table3, spectral, figures: the coupled aerostat-tether model."""
     trim = commands.add_parser(
         "trim",
         help="trimmed aerostat and tether in a steady wind",
@@ -187,6 +187,33 @@ def _add_study_commands(commands: Any) -> None:
     table3.add_argument("--jobs", type=int, metavar="N", help="parallel processes; default: the number of cores")
     _add_common(table3)
     table3.set_defaults(handler=_cmd_table3)
+
+    spectral = commands.add_parser(
+        "spectral",
+        help="linearised prediction of a turbulence run's tension statistics (seconds, no time stepping)",
+        description=(
+            "Linearise the coupled step about trim (tether and hull, gusts at the hull and, with "
+            "wind.gusts_on_tether, at every node of the frozen field) and sum |H(f)|^2 S(f) over the run's harmonic "
+            "grid: the std of the tether reaction that a long turbulence run gives in the small-gust limit "
+            "(tether_sim/linear.py). Prints gust_sigma_simulated_mps, tension_top_std_N, tension_ground_std_N, the "
+            "trimmed tensions and the least-damped mode; --out DIR also writes DIR/transfer.csv and "
+            "DIR/spectral.png. --table3: all 24 Table 3 conditions (five linearisations: the std is linear in sigma) "
+            "into DIR/spectral_table3.csv, compared with the published rows."
+        ),
+    )
+    spectral.add_argument("--wind", type=_finite, metavar="U", help="mean wind (m/s); default: wind.speed")
+    spectral.add_argument("--sigma", type=_finite, metavar="S", help="target gust intensity (m/s)")
+    spectral.add_argument(
+        "--duration",
+        type=_finite,
+        metavar="T",
+        help="run length whose harmonic grid is used (s); default turbulence.duration",
+    )
+    spectral.add_argument("--table3", action="store_true", help="all 24 Table 3 conditions (needs --out)")
+    spectral.add_argument("--out", metavar="DIR", help="output directory (created)")
+    spectral.add_argument("--json", action="store_true", help="print JSON only")
+    _add_common(spectral)
+    spectral.set_defaults(handler=_cmd_spectral)
 
     figures = commands.add_parser(
         "figures",
@@ -403,6 +430,84 @@ def _cmd_table3(args: argparse.Namespace) -> dict[str, Any]:
     _write_json(out / "table3.json", rows)
     plot_table3(rows, out / "table3.png")
     return {"rows": len(rows), "failed": sum("error" in r for r in rows), "out": str(out)}
+
+
+def _spectral_summary(estimate: Any) -> dict[str, Any]:
+    mode = estimate.least_damped
+    return {
+        "gust_sigma_simulated_mps": estimate.gust_sigma_mps,
+        "tension_top_trim_N": estimate.tension_top_N,
+        "tension_top_std_N": estimate.tension_top_std_N,
+        "tension_ground_trim_N": estimate.tension_ground_N,
+        "tension_ground_std_N": estimate.tension_ground_std_N,
+        "variance_share_below_0p05_hz": estimate.variance_below(0.05),
+        "least_damped_mode": {"growth_rate_per_s": mode.growth_rate_per_s, "frequency_hz": mode.frequency_hz},
+    }
+
+
+def _cmd_spectral(args: argparse.Namespace) -> dict[str, Any]:
+    from .linear import spectral_tension
+    from .plots import plot_spectral
+    from .studies import TABLE3_PUBLISHED, table3_conditions
+
+    base = _study_params(args, wind="wind.speed", sigma="turbulence.sigma", duration="turbulence.duration")
+    if base.turbulence.sigma <= 0.0:
+        raise UsageError(f"--sigma {base.turbulence.sigma:g}: expected a gust intensity > 0 m/s")
+    if not args.table3:
+        estimate = spectral_tension(base)
+        summary = {"wind_mps": base.wind.speed, "gust_sigma_target_mps": base.turbulence.sigma,
+                   **_spectral_summary(estimate)}
+        if args.out:
+            out = _out_dir(args.out)
+            with open(out / "transfer.csv", "w", newline="", encoding="utf-8") as stream:
+                writer = csv.writer(stream)
+                writer.writerow(["frequency_hz", "gust_psd_m2ps2_per_hz", "tension_top_gain_N_per_mps",
+                                 "tension_top_phase_deg", "tension_ground_gain_N_per_mps", "tension_ground_phase_deg",
+                                 "tension_top_psd_N2_per_hz"])
+                for f, s, top, ground in zip(estimate.frequency_hz, estimate.gust_psd, estimate.response_top,
+                                             estimate.response_ground, strict=True):
+                    writer.writerow([f"{f:.6g}", f"{s:.6g}", f"{abs(top):.6g}", f"{math.degrees(np.angle(top)):.4f}",
+                                     f"{abs(ground):.6g}", f"{math.degrees(np.angle(ground)):.4f}",
+                                     f"{abs(top) ** 2 * s:.6g}"])
+            _write_json(out / "summary.json", summary)
+            plot_spectral(estimate, out / "spectral.png", f"U = {base.wind.speed:g} m/s, sigma_w = "
+                          f"{base.turbulence.sigma:g} m/s")
+        return summary
+    if not args.out:
+        raise UsageError("--table3 writes DIR/spectral_table3.csv: give --out DIR")
+    out = _out_dir(args.out)
+    rows = []
+    conditions = table3_conditions()
+    for wind in sorted({w for _, w in conditions}):
+        # the linear response is proportional to sigma: one linearisation per wind, at unit intensity
+        try:
+            unit = spectral_tension(with_overrides(base, {"wind.speed": wind, "turbulence.sigma": 1.0}))
+        except (TrimError, StaticsError, ValueError) as exc:  # unstable or no trim: reported per row
+            unit, error = None, str(exc)
+        for sigma in sorted(s for s, w in conditions if w == wind):
+            published = TABLE3_PUBLISHED.get((sigma, wind), (math.nan, math.nan, math.nan))
+            row: dict[str, Any] = {"gust_sigma_target_mps": sigma, "wind_mps": wind}
+            if unit is None:
+                row.update(gust_sigma_simulated_mps=math.nan, tension_top_trim_N=math.nan,
+                           tension_top_std_N=math.nan, tension_ground_std_N=math.nan)
+            else:
+                row.update(gust_sigma_simulated_mps=sigma * unit.gust_sigma_mps, tension_top_trim_N=unit.tension_top_N,
+                           tension_top_std_N=sigma * unit.tension_top_std_N,
+                           tension_ground_std_N=sigma * unit.tension_ground_std_N)
+            row.update(published_gust_sigma_simulated_mps=published[0], published_tension_top_mean_N=published[1],
+                       published_tension_top_std_N=published[2], error="" if unit is not None else error)
+            rows.append(row)
+    rows.sort(key=lambda r: (r["gust_sigma_target_mps"], r["wind_mps"]))
+    with open(out / "spectral_table3.csv", "w", newline="", encoding="utf-8") as stream:
+        writer = csv.DictWriter(stream, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows(rows)
+    _write_json(out / "spectral_table3.json", rows)
+    compared = [r for r in rows if math.isfinite(r["published_tension_top_std_N"]) and not r["error"]]
+    diffs = [100.0 * (r["tension_top_std_N"] / r["published_tension_top_std_N"] - 1.0) for r in compared]
+    return {"rows": len(rows), "failed": sum(bool(r["error"]) for r in rows), "out": str(out),
+            "std_diff_vs_published_pct_min": min(diffs, default=math.nan),
+            "std_diff_vs_published_pct_max": max(diffs, default=math.nan)}
 
 
 def _cmd_figures(args: argparse.Namespace) -> dict[str, Any]:

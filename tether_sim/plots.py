@@ -156,3 +156,24 @@ def plot_table3(rows: Sequence[dict[str, Any]], path: Path, label: str = "") -> 
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
+
+
+def plot_spectral(estimate: Any, path: Path, title: str = "") -> None:
+    """Linear response (tether_sim.linear.SpectralEstimate): gain of the reaction per m/s of gust, and its PSD."""
+    f = estimate.frequency_hz
+    fig, axes = plt.subplots(2, 1, figsize=(9, 7), sharex=True)
+    axes[0].loglog(f, np.abs(estimate.response_top), label="at the hull (tether reaction)")
+    axes[0].loglog(f, np.abs(estimate.response_ground), label="at the anchor", alpha=0.7)
+    axes[0].set_ylabel("|H| (N per m/s of vertical gust)")
+    axes[0].legend(fontsize=8)
+    axes[1].loglog(f, np.abs(estimate.response_top) ** 2 * estimate.gust_psd, label="tether reaction PSD")
+    axes[1].set_ylabel("PSD (N^2/Hz)")
+    axes[1].set_xlabel("frequency (Hz)")
+    axes[1].set_title(f"predicted std {estimate.tension_top_std_N:.0f} N at the hull, "
+                      f"{estimate.tension_ground_std_N:.0f} N at the anchor", fontsize=9)
+    for ax in axes:
+        ax.grid(True, which="both", alpha=0.3)
+    fig.suptitle(title or "Linearised tether response to vertical turbulence")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
