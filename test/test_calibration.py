@@ -16,7 +16,7 @@ import pytest
 
 from tether_sim import calibration as cal
 from tether_sim.atmosphere import air_density
-from tether_sim.hull import HullModel, pitch_balance, trim
+from tether_sim.hull import HullModel, pitch_balance, trim, zero_wind_pitch
 from tether_sim.params import load_params, with_overrides
 
 PRESET = Path(__file__).resolve().parent.parent / "config" / "kari_32m_note_trim.yaml"
@@ -117,3 +117,21 @@ def test_tables_format_failed_rows(params):
     assert math.isinf(study.max_abs_residual)
     assert "blown down" in cal.format_study(study)
     assert "| blown down |" in cal.format_sweep([study])
+
+
+def test_published_spread_is_the_std_per_unit_simulated_intensity():
+    # Table 3 gives the std at the *simulated* intensity; per m/s of it the two rows measure one gain
+    assert cal.published_spread_per_sigma(12.5) == pytest.approx(0.5 * (436.0 / 0.845 + 1163.2 / 2.557), rel=1e-15)
+    assert set(cal.NOTE_SPREAD_PER_SIGMA) == set(cal.NOTE_WINDS)
+
+
+def test_calm_pitch_parametrisation_recovers_the_preset():
+    """The spread search varies the calm-air pitch and solves the CG's station: the preset's comes back."""
+    preset = load_params(PRESET)
+    pitch = math.degrees(zero_wind_pitch(HullModel.from_params(preset)))
+    h = preset.hull
+    geometry = cal.geometry_for_calm_pitch(preset, h.ct_aft, h.ct_below, h.cg_below, pitch)
+    assert geometry["hull.cg_aft"] == pytest.approx(h.cg_aft, abs=1e-5)
+    # the preset's mass centre is printed to 0.01 m
+    assert geometry["hull.cm_aft"] == pytest.approx(h.cm_aft, abs=0.005)
+    assert geometry["hull.cm_below"] == pytest.approx(h.cm_below, abs=0.005)

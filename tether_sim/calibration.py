@@ -25,22 +25,24 @@ from __future__ import annotations
 import math
 import sys
 import time
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from dataclasses import replace as dataclasses_replace
 from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
+from scipy.optimize import brentq
 
 from .atmosphere import air_density
 from .hull import HullModel, mass_centre, pitch_balance, trim, zero_wind_pitch
-from .params import Params, load_params, with_overrides
+from .params import Params, default_config_path, load_params, with_overrides
 from .statics import StaticsError
 from .system import TrimError, TrimState, solve_trim
 
 __all__ = [
     "NOTE_MEAN_REACTIONS",
+    "NOTE_SPREAD_PER_SIGMA",
     "NOTE_WINDS",
     "PLAUSIBLE_BOX",
     "SCREENING_HEIGHTS",
@@ -49,17 +51,24 @@ __all__ = [
     "CalibrationRow",
     "GeometryStudy",
     "PitchWindow",
+    "SpreadCandidate",
+    "SpreadRow",
     "calibration_row",
     "calibration_study",
     "confirm_search",
     "confluence_sweep",
+    "format_spread",
     "format_study",
     "format_sweep",
+    "geometry_for_calm_pitch",
     "held_pitch_trim",
     "implied_pitch_windows",
     "main",
     "plausible_geometry_search",
     "published_mean_reaction",
+    "published_spread_per_sigma",
+    "spread_candidate",
+    "spread_search",
     "study_geometry",
 ]
 
@@ -477,6 +486,187 @@ def confluence_sweep(
     ]
 
 
+# ---------------------------------------------------------------------------------------------
+# The spread: can any geometry give the published standard deviations too?
+# ---------------------------------------------------------------------------------------------
+
+#: Std of the tether reaction per m/s of *simulated* gust intensity (Table 3), per mean wind: the
+#: (0.9 m/s row, 2.5 m/s row). The response is close to linear in the gust (our 2.5/0.9 std ratio is
+#: 2.75 for a 2.78 intensity ratio), so per unit intensity the two rows measure the same gain.
+NOTE_SPREAD_PER_SIGMA: dict[float, tuple[float, float]] = {
+    12.5: (436.0 / 0.845, 1163.2 / 2.557),
+    17.5: (477.9 / 0.899, 1147.6 / 2.356),
+    22.5: (407.8 / 0.818, 1143.9 / 2.385),
+    27.5: (341.2 / 0.860, 1066.6 / 2.302),
+    32.5: (363.2 / 0.901, 966.5 / 2.327),
+}
+
+
+def published_spread_per_sigma(wind_speed: float) -> float:
+    """The note's std of the tether reaction per m/s of gust intensity (N s/m): mean of its two rows."""
+    a, b = NOTE_SPREAD_PER_SIGMA[wind_speed]
+    return 0.5 * (a + b)
+
+
+@dataclass(frozen=True)
+class SpreadRow:
+    """One mean wind of a spread study: trim residual and spread residual (percent; NaN if no estimate)."""
+
+    wind_speed: float
+    mean_residual_percent: float  #: trimmed top tension against the published mean
+    spread_residual_percent: float  #: predicted std per unit gust intensity against the published one
+    theta_deg: float  #: trim pitch
+    failure: str = ""
+
+
+@dataclass(frozen=True)
+class SpreadCandidate:
+    """A hull geometry (``hull.*`` keys, full names) and its spread rows."""
+
+    geometry: dict[str, float]
+    zero_wind_pitch_deg: float
+    rows: list[SpreadRow]
+
+    @property
+    def worst_mean_percent(self) -> float:
+        return max((abs(r.mean_residual_percent) if not r.failure else math.inf) for r in self.rows)
+
+    @property
+    def worst_spread_percent(self) -> float:
+        """The most negative spread residual (the stds fall short everywhere); -inf if a wind failed."""
+        return min((r.spread_residual_percent if not r.failure else -math.inf) for r in self.rows)
+
+
+def geometry_for_calm_pitch(
+    params: Params, ct_aft: float, ct_below: float, cg_below: float, calm_pitch_deg: float
+) -> dict[str, float]:
+    """``hull.*`` overrides: the CT and the CG's depth given, the CG's axial station solved for ``calm_pitch_deg``.
+
+    The calm-air pitch is very sensitive to the CG's axial station (degrees per 0.1 m when the CT is
+    near the CB), so the search varies the pitch and solves for the station (Brent on
+    :func:`~tether_sim.hull.zero_wind_pitch`, CG between 12 and 17 m aft); the mass centre follows.
+    """
+
+    def params_for(cg_aft: float) -> Params:
+        keys = {"ct_aft": ct_aft, "ct_below": ct_below, "cg_aft": cg_aft, "cg_below": cg_below}
+        return _geometry_params(params, keys)
+
+    def pitch_error(cg_aft: float) -> float:
+        return math.degrees(zero_wind_pitch(HullModel.from_params(params_for(cg_aft)))) - calm_pitch_deg
+
+    cg_aft = float(brentq(pitch_error, 12.0, 17.0, xtol=1e-6))
+    hull = params_for(cg_aft).hull
+    return {
+        "hull.ct_aft": ct_aft,
+        "hull.ct_below": ct_below,
+        "hull.cg_aft": cg_aft,
+        "hull.cg_below": cg_below,
+        "hull.cm_aft": hull.cm_aft,
+        "hull.cm_below": hull.cm_below,
+    }
+
+
+def _spread_row(task: tuple[Params, float]) -> SpreadRow:
+    from .linear import spectral_tension  # the coupled linearisation (a few seconds per wind)
+
+    params, wind = task
+    p = with_overrides(params, {"wind.speed": wind, "turbulence.sigma": 1.0, "turbulence.duration": 3600.0})
+    try:
+        estimate = spectral_tension(p)
+    except (TrimError, StaticsError, ValueError) as error:
+        nan = math.nan
+        return SpreadRow(wind, nan, nan, nan, str(error).split(":")[0][:60])
+    spread = estimate.tension_top_std_N / estimate.gust_sigma_mps
+    return SpreadRow(
+        wind,
+        100.0 * (estimate.tension_top_N / published_mean_reaction(wind) - 1.0),
+        100.0 * (spread / published_spread_per_sigma(wind) - 1.0),
+        math.degrees(estimate.pitch_trim_rad),
+    )
+
+
+def spread_candidate(params: Params, geometry: Mapping[str, float], jobs: int = 1) -> SpreadCandidate:
+    """Trim residuals and spectral spread residuals (:mod:`tether_sim.linear`) of ``params`` + ``geometry``.
+
+    One linearisation per published wind (about 5 s each at 51 nodes); ``jobs`` processes.
+    """
+    p = with_overrides(params, dict(geometry)) if geometry else params
+    tasks = [(p, u) for u in NOTE_WINDS]
+    if jobs > 1:
+        from concurrent.futures import ProcessPoolExecutor
+
+        with ProcessPoolExecutor(max_workers=jobs) as pool:
+            rows = list(pool.map(_spread_row, tasks))
+    else:
+        rows = [_spread_row(t) for t in tasks]
+    pitch = math.degrees(zero_wind_pitch(HullModel.from_params(p)))
+    return SpreadCandidate(dict(geometry), pitch, rows)
+
+
+def spread_search(
+    params: Params,
+    start: Sequence[float],
+    *,
+    evaluations: int = 80,
+    mean_tolerance_percent: float = 4.5,
+    cg_below_max: float = 5.45,
+    jobs: int = 2,
+    report: Callable[[SpreadCandidate], None] | None = None,
+) -> list[SpreadCandidate]:
+    """Search for the geometry whose worst spread residual is least negative, means held.
+
+    Variables ``(ct_aft, ct_below, cg_below, calm_pitch_deg)`` (:func:`geometry_for_calm_pitch`),
+    from ``start``; objective: minus the worst spread residual (percent), plus a penalty of
+    ``10 (|mean residual| - mean_tolerance_percent)^2`` per wind outside the tolerance and a steep one
+    for a CG below the envelope (``cg_below_max``, the radius). Nelder-Mead, ``evaluations``
+    geometries (about 15 s each on two cores). Returns every candidate evaluated, in order.
+    """
+    from scipy.optimize import minimize
+
+    seen: list[SpreadCandidate] = []
+
+    def cost(x: NDArray[np.float64]) -> float:
+        try:
+            geometry = geometry_for_calm_pitch(params, *map(float, x))
+        except ValueError:
+            return 1.0e6
+        candidate = spread_candidate(params, geometry, jobs)
+        seen.append(candidate)
+        if report is not None:
+            report(candidate)
+        if not math.isfinite(candidate.worst_spread_percent):
+            return 1.0e4
+        penalty = sum(max(0.0, abs(r.mean_residual_percent) - mean_tolerance_percent) ** 2 for r in candidate.rows)
+        return -candidate.worst_spread_percent + 10.0 * penalty + 100.0 * max(0.0, x[2] - cg_below_max) ** 2
+
+    x0 = np.asarray(start, dtype=float)
+    steps = np.diag([0.3, 0.1, -0.5, 0.3])
+    options = {"maxfev": evaluations, "xatol": 0.01, "fatol": 0.1, "initial_simplex": np.vstack([x0, x0 + steps])}
+    minimize(cost, x0, method="Nelder-Mead", options=options)
+    return seen
+
+
+def format_spread(candidates: Sequence[SpreadCandidate]) -> str:
+    """A Markdown table: geometry, then per wind 'mean residual / spread residual'."""
+    lines = [
+        "| CT aft / below (m) | CG aft / below (m) | calm pitch | "
+        + " | ".join(f"{u:g} m/s: mean / std" for u in NOTE_WINDS)
+        + " |",
+        "|---|---|---|" + "---|" * len(NOTE_WINDS),
+    ]
+    for c in candidates:
+        g = c.geometry
+        cells = [
+            r.failure or f"{r.mean_residual_percent:+.1f} / {r.spread_residual_percent:+.1f} %" for r in c.rows
+        ]
+        lines.append(
+            f"| {g.get('hull.ct_aft', math.nan):.2f} / {g.get('hull.ct_below', math.nan):+.2f} "
+            f"| {g.get('hull.cg_aft', math.nan):.2f} / {g.get('hull.cg_below', math.nan):.2f} "
+            f"| {c.zero_wind_pitch_deg:+.2f} deg | " + " | ".join(cells) + " |"
+        )
+    return "\n".join(lines)
+
+
 def _max_residual_text(study: GeometryStudy) -> str:
     worst = study.max_abs_residual
     return f"{100 * worst:.1f} %" if math.isfinite(worst) else "n/a (no trimmed state at some wind)"
@@ -549,6 +739,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     search (screen, then the best five re-checked with the real trim: about 30 s), ``--windows`` the
     pitch each published mean implies (about 45 s), ``--sweep`` the confluence-point sweep
     (21 geometries: about two minutes). Times on one core; all four together about 4 minutes.
+    ``--spread``: the spread study (:func:`spread_search` from each preset given, else from the
+    shipped preset): can a geometry that keeps the means also give the published standard
+    deviations? About 20 minutes on two cores.
     """
     args = list(sys.argv[1:] if argv is None else argv)
     base = load_params()
@@ -575,6 +768,27 @@ def main(argv: Sequence[str] | None = None) -> int:
         print("Confluence-point sweep (CG, CB as shipped):\n")
         print(format_sweep(confluence_sweep(base, SWEEP_FORWARD, SWEEP_BELOW)))
         timed("sweep", start)
+    if "--spread" in args:
+        start = time.perf_counter()
+        note_trim = default_config_path().parent / "kari_32m_note_trim.yaml"
+        presets = [a for a in args if not a.startswith("--")] or [str(note_trim)]
+        for path in presets:
+            preset = load_params(path)
+            hull = preset.hull
+            calm = math.degrees(zero_wind_pitch(HullModel.from_params(preset)))
+            keys = ("ct_aft", "ct_below", "cg_aft", "cg_below", "cm_aft", "cm_below")
+            shipped = spread_candidate(preset, {f"hull.{k}": getattr(hull, k) for k in keys}, jobs=2)
+            print(f"Spread study from {path} (means within 4.5 %, CG inside the envelope):\n")
+            found = spread_search(
+                preset,
+                (hull.ct_aft, hull.ct_below, hull.cg_below, calm),
+                report=lambda c: print(format_spread([c]).splitlines()[-1], file=sys.stderr, flush=True),
+            )
+            feasible = sorted((c for c in found if c.worst_mean_percent <= 5.0), key=lambda c: -c.worst_spread_percent)
+            print(format_spread([shipped, *feasible[:5]]))
+            best = f"best worst-row std residual {feasible[0].worst_spread_percent:+.1f} %" if feasible else "none"
+            print(f"\n{len(found)} geometries evaluated, {len(feasible)} with every mean within 5 %; {best}\n")
+        timed("spread", start)
     print(format_study(study_geometry(base, "shipped default (config/kari_32m.yaml)", {})))
     for path in (a for a in args if not a.startswith("--")):
         print(format_study(study_geometry(load_params(path), f"preset {path}", {})))
