@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
 
+from tether_sim.hull import HullModel, trim
 from tether_sim.linear import linearise, spectral_tension
 from tether_sim.params import load_params, with_overrides
 from tether_sim.studies import run_turbulence
@@ -35,6 +37,39 @@ def test_spectral_std_predicts_the_time_domain_run() -> None:
     assert run["tension_top_mean_N"] == pytest.approx(estimate.tension_top_N, rel=0.01)
     hull_only = spectral_tension(with_overrides(params, {"wind.gusts_on_tether": False}))
     assert abs(hull_only.tension_top_std_N / run["tension_top_std_N"] - 1.0) > 0.025
+
+
+@pytest.mark.parametrize("config", ["kari_32m.yaml", "kari_32m_note_trim.yaml"])
+def test_zero_frequency_gain_is_the_hull_retrimmed_in_a_tilted_wind(config: str) -> None:
+    """H(0) is the quasi-static answer: the hull alone re-trimmed in the steady wind (U, w), |F| its tension.
+
+    The oracle uses only the hull's force and moment balance (hull.trim with a vertical wind), no
+    time stepping and no tether: at zero frequency the tether just carries the hull's resultant to
+    wherever the hull settles. Fixed density, so that settling (the tether stretches and swings;
+    measured: 1.2 % of the gain at 12.5 m/s with the ISA density for the default) does not change
+    the air; gusts on the hull only. Both sides are then exact for the same equations; what is left
+    is differencing error (relative steps 1e-6 of the state, 1e-4 m/s and 1e-3 m/s of gust, against
+    a state converged to ~1e-12): measured 3e-6 (default) and 4.5e-5 (preset); the bound, 5e-4, is
+    ten times the larger and far below any physical term (the pitch's share alone is 20-30 %).
+    """
+    path = Path(__file__).resolve().parent.parent / "config" / config
+    params = load_params(
+        path, {"wind.speed": 12.5, "wind.gusts_on_tether": False, "atmosphere.model": "fixed", "tether.nodes": 21}
+    )
+    lin = linearise(params)
+    gain = lin.response([0.0])[0]
+    assert abs(gain.imag) < 1e-9 * abs(gain.real)
+    model = HullModel.from_params(params)
+    rho, wind = lin.trim.density_at_hull, lin.trim.wind_speed_at_hull
+    dw = 1e-3
+    up, down = (trim(model, wind, rho, vertical_wind=w) for w in (dw, -dw))
+    assert up.success and down.success
+    retrim = (up.tension - down.tension) / (2.0 * dw)
+    assert gain.real == pytest.approx(retrim, rel=5e-4)
+    # the hull weathervanes: it pitches nose-down into an up-gust (by 70 % / 81 % of the wind's tilt,
+    # default / preset), but by less than the tilt, so the angle of attack still rises and the tether
+    # pulls harder
+    assert -dw / wind < up.theta - lin.trim.pitch < 0.0 and up.alpha > lin.trim.alpha and retrim > 0.0
 
 
 def test_transfer_function_equals_the_direct_solve() -> None:

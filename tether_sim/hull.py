@@ -496,12 +496,14 @@ class HullTrim:
         return np.array([0.0, 0.0, self.theta, 0.0, 0.0, 0.0])
 
 
-def _moment_about_ct(model: HullModel, theta: Any, wind_speed: float, rho: float, xp: type) -> Any:
+def _moment_about_ct(
+    model: HullModel, theta: Any, wind_speed: float, rho: float, xp: type, vertical_wind: float = 0.0
+) -> Any:
     """Moment about the confluence point (N m, nose-up +) of aero, weight and buoyancy, hull at rest.
 
     Eq. 23 done right: M_CT = M_CM - r_CT x F (the tether itself has no moment about CT).
     """
-    _, _, _, _, fx, fz, mom = _loads(model, theta, 0.0, 0.0, wind_speed, 0.0, rho, xp)
+    _, _, _, _, fx, fz, mom = _loads(model, theta, 0.0, 0.0, wind_speed, vertical_wind, rho, xp)
     rtx, rtz = model.r_ct
     return mom - (rtz * fx - rtx * fz)
 
@@ -525,9 +527,18 @@ def zero_wind_pitch(model: HullModel) -> float:
 
 
 def trim(
-    model: HullModel, wind_speed: float, rho: float, *, limit_deg: float = 80.0, step_deg: float = 0.25
+    model: HullModel,
+    wind_speed: float,
+    rho: float,
+    *,
+    limit_deg: float = 80.0,
+    step_deg: float = 0.25,
+    vertical_wind: float = 0.0,
 ) -> HullTrim:
     """Trim the hull alone in a steady horizontal wind ``wind_speed`` (m/s, along +X) at density ``rho``.
+
+    ``vertical_wind`` (m/s, + up; default 0) tilts the steady wind: the quasi-static re-trim in a
+    slow vertical gust (the zero-frequency limit of :mod:`tether_sim.linear`'s transfer function).
 
     The moment about the confluence point of aero, weight and buoyancy must vanish; that fixes
     ``theta`` (= ``alpha`` for a hull at rest in a horizontal wind). Of its roots we take the one the
@@ -538,11 +549,14 @@ def trim(
     """
     u = float(wind_speed)
     rho = float(rho)
+    vertical = float(vertical_wind)
     if not u >= 0.0:
         raise ValueError(f"wind_speed = {u!r}: the mean wind blows along +X (downwind), so it must be >= 0")
+    if not math.isfinite(vertical):
+        raise ValueError(f"vertical_wind = {vertical!r}: expected a finite speed (m/s)")
 
     def f(t: float) -> float:
-        return _moment_about_ct(model, t, u, rho, _Scalar)
+        return _moment_about_ct(model, t, u, rho, _Scalar, vertical)
 
     n = math.ceil(limit_deg / step_deg)
     grid = np.radians(step_deg) * np.arange(n + 1)
@@ -552,7 +566,7 @@ def trim(
         theta = 0.0
     else:
         sign = 1.0 if f0 > 0.0 else -1.0  # the direction the moment turns a level hull
-        values = _moment_about_ct(model, sign * grid, u, rho, _Array)
+        values = _moment_about_ct(model, sign * grid, u, rho, _Array, vertical)
         crossed = np.nonzero(sign * values <= 0.0)[0]
         if crossed.size:
             k = int(crossed[0])
@@ -563,18 +577,20 @@ def trim(
             u, rho, math.nan, math.nan, math.nan, math.nan, np.full(2, math.nan), np.full(2, math.nan), math.nan,
             False, f"no stable pitch trim within +-{limit_deg:g} deg of level (moment about CT keeps one sign)",
         )
-    return dataclasses_replace(pitch_balance(model, theta, u, rho), message="trimmed")
+    return dataclasses_replace(pitch_balance(model, theta, u, rho, vertical), message="trimmed")
 
 
-def pitch_balance(model: HullModel, theta: float, wind_speed: float, rho: float) -> HullTrim:
+def pitch_balance(
+    model: HullModel, theta: float, wind_speed: float, rho: float, vertical_wind: float = 0.0
+) -> HullTrim:
     """The tether force that holds the hull at rest at a GIVEN pitch ``theta`` (rad): force balance only.
 
     Same conventions as :func:`trim`, whose result it is when ``theta`` is the trim pitch; at any
     other pitch the moment about the confluence point (``moment``, N m) is not zero. Used to ask
     which pitch a published tension implies.
     """
-    u, rho, theta = float(wind_speed), float(rho), float(theta)
-    c, s, aa, nn, _, _, _ = _loads(model, theta, 0.0, 0.0, u, 0.0, rho, _Scalar)
+    u, rho, theta, vertical = float(wind_speed), float(rho), float(theta), float(vertical_wind)
+    c, s, aa, nn, _, _, _ = _loads(model, theta, 0.0, 0.0, u, vertical, rho, _Scalar)
     # Aero in ground axes; weight and buoyancy are vertical whatever the pitch, so add them in the
     # ground frame directly (exact zero-wind answer: no rotation round-off).
     gx, gz = _rotate(c, s, aa, nn, False)
@@ -582,10 +598,12 @@ def pitch_balance(model: HullModel, theta: float, wind_speed: float, rho: float)
     tension = math.hypot(sum_x, sum_z)
     phi = math.atan2(sum_z, sum_x)
     h = 1e-6
-    slope = (_moment_about_ct(model, theta + h, u, rho, _Scalar) - _moment_about_ct(model, theta - h, u, rho, _Scalar))
-    alpha = float(air_data([0.0, 0.0, theta, 0.0, 0.0, 0.0], [u, 0.0])[0])
+    slope = _moment_about_ct(model, theta + h, u, rho, _Scalar, vertical) - _moment_about_ct(
+        model, theta - h, u, rho, _Scalar, vertical
+    )
+    alpha = float(air_data([0.0, 0.0, theta, 0.0, 0.0, 0.0], [u, vertical])[0])
     offset = np.array(_rotate(c, s, *model.r_ct, False))
-    moment = _moment_about_ct(model, theta, u, rho, _Scalar)
+    moment = _moment_about_ct(model, theta, u, rho, _Scalar, vertical)
     return HullTrim(
         u, rho, theta, alpha, tension, phi, np.array([-sum_x, -sum_z]), offset, slope / (2 * h), True,
         "force balance at the given pitch", moment,
