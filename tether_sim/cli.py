@@ -113,6 +113,13 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _add_turbulence_condition(parser: argparse.ArgumentParser, duration_help: str) -> None:
+    """--wind, --sigma, --duration: one turbulence condition (turbulence and spectral)."""
+    parser.add_argument("--wind", type=_finite, metavar="U", help="mean wind (m/s); default: wind.speed")
+    parser.add_argument("--sigma", type=_finite, metavar="S", help="target gust intensity (m/s)")
+    parser.add_argument("--duration", type=_finite, metavar="T", help=duration_help)
+
+
 def _add_study_commands(commands: Any) -> None:
     """trim, discrete, turbulence, table3, spectral, figures: the coupled aerostat-tether model."""
     trim = commands.add_parser(
@@ -162,9 +169,7 @@ def _add_study_commands(commands: Any) -> None:
             "and spread of each statistic across seeds (DIR/seed_K/ holds each run)."
         ),
     )
-    turbulence.add_argument("--wind", type=_finite, metavar="U", help="mean wind (m/s); default: wind.speed")
-    turbulence.add_argument("--sigma", type=_finite, metavar="S", help="target gust intensity (m/s)")
-    turbulence.add_argument("--duration", type=_finite, metavar="T", help="run length (s); default turbulence.duration")
+    _add_turbulence_condition(turbulence, "run length (s); default turbulence.duration")
     turbulence.add_argument("--seed", type=int, metavar="K", help="random seed; default turbulence.seed")
     turbulence.add_argument("--seeds", type=int, default=1, metavar="N", help="ensemble of N seeds (default 1)")
     turbulence.add_argument("--out", metavar="DIR", required=True, help="output directory (created)")
@@ -201,14 +206,7 @@ def _add_study_commands(commands: Any) -> None:
             "into DIR/spectral_table3.csv, compared with the published rows."
         ),
     )
-    spectral.add_argument("--wind", type=_finite, metavar="U", help="mean wind (m/s); default: wind.speed")
-    spectral.add_argument("--sigma", type=_finite, metavar="S", help="target gust intensity (m/s)")
-    spectral.add_argument(
-        "--duration",
-        type=_finite,
-        metavar="T",
-        help="run length whose harmonic grid is used (s); default turbulence.duration",
-    )
+    _add_turbulence_condition(spectral, "run length whose harmonic grid is used (s); default turbulence.duration")
     spectral.add_argument("--table3", action="store_true", help="all 24 Table 3 conditions (needs --out)")
     spectral.add_argument("--out", metavar="DIR", help="output directory (created)")
     spectral.add_argument("--json", action="store_true", help="print JSON only")
