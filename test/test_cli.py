@@ -139,6 +139,7 @@ def test_table3_and_figures_run_short(tmp_path) -> None:
         (["trim", "--wind", "500"], "wind.speed = 500.0: expected a number in [0, 80]"),
         (["spectral", "--sigma", "0"], "--sigma 0: expected a gust intensity > 0 m/s"),
         (["spectral", "--table3"], "--table3 writes DIR/spectral_table3.csv: give --out DIR"),
+        (["spectral", "--table3", "--wind", "20", "--out", "/tmp/x"], "--table3 runs the note's own winds"),
     ],
 )
 def test_study_commands_reject_bad_values(args: list[str], fragment: str) -> None:
@@ -185,4 +186,9 @@ def test_spectral_table3_scales_with_sigma_and_reports_unstable_winds(tmp_path) 
     assert not low["error"] and low["published_tension_top_std_N"] == 436.0
     # the default geometry's trim is dynamically unstable at 32.5 m/s (README): said per row, not hidden
     assert "dynamically unstable" in by_key[(0.9, 32.5)]["error"]
-    assert json.loads(result.stdout)["failed"] >= 5
+    summary = json.loads(result.stdout)
+    assert summary["failed"] >= 5
+    # failed rows carry no numbers (null in the JSON, which stays strict JSON)
+    assert by_key[(0.9, 32.5)]["tension_top_std_N"] is None and "NaN" not in (out / "spectral_table3.json").read_text()
+    low_diff, high_diff = (summary[f"spread_per_sigma_diff_vs_published_pct_{end}"] for end in ("min", "max"))
+    assert low_diff <= high_diff

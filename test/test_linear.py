@@ -72,12 +72,18 @@ def test_zero_frequency_gain_is_the_hull_retrimmed_in_a_tilted_wind(config: str)
     assert -dw / wind < up.theta - lin.trim.pitch < 0.0 and up.alpha > lin.trim.alpha and retrim > 0.0
 
 
-def test_transfer_function_equals_the_direct_solve() -> None:
-    """The modal evaluation of H equals c (E I - A)^{-1} sum_i (B_old + E B_new) e^{-i omega tau} (to 1e-8)."""
+def test_transfer_function_equals_the_direct_solve(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The modal evaluation of H equals c (E I - A)^{-1} sum_i (B_old + E B_new) e^{-i omega tau} (to 1e-8).
+
+    Also the fallback for a badly conditioned eigenbasis (forced here), which solves per frequency.
+    """
     lin = linearise(load_params(overrides={"wind.speed": 12.5, "tether.nodes": 11}))
     n = lin.transition.shape[0]
     frequencies = np.array([0.0, 0.003, 0.07, 0.45, 1.3])
     modal = lin.response(frequencies)
+    monkeypatch.setattr("tether_sim.linear.MAX_MODAL_CONDITION", 0.0)
+    solved = lin.response(frequencies)
+    assert np.max(np.abs(solved - modal)) <= 1e-8 * np.max(np.abs(modal))
     for f, h in zip(frequencies, modal, strict=True):
         shift = np.exp(2j * math.pi * f * lin.dt)
         forcing = (lin.gust_old + shift * lin.gust_new) @ np.exp(-2j * math.pi * f * lin.delays_s)

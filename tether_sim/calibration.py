@@ -38,7 +38,7 @@ from .atmosphere import air_density
 from .hull import HullModel, mass_centre, pitch_balance, trim, zero_wind_pitch
 from .params import Params, default_config_path, load_params, with_overrides
 from .statics import StaticsError
-from .system import TrimError, TrimState, solve_trim
+from .system import CoupledSolverError, TrimError, TrimState, solve_trim
 
 __all__ = [
     "NOTE_MEAN_REACTIONS",
@@ -573,7 +573,7 @@ def _spread_row(task: tuple[Params, float]) -> SpreadRow:
     p = with_overrides(params, {"wind.speed": wind, "turbulence.sigma": 1.0, "turbulence.duration": 3600.0})
     try:
         estimate = spectral_tension(p)
-    except (TrimError, StaticsError, ValueError) as error:
+    except (TrimError, StaticsError, CoupledSolverError, ValueError) as error:
         nan = math.nan
         return SpreadRow(wind, nan, nan, nan, str(error).split(":")[0][:60])
     spread = estimate.tension_top_std_N / estimate.gust_sigma_mps
@@ -617,15 +617,18 @@ def spread_search(
 
     Variables ``(ct_aft, ct_below, cg_below, calm_pitch_deg)`` (:func:`geometry_for_calm_pitch`),
     from ``start``; objective: minus the worst spread residual (percent), plus a penalty of
-    ``10 (|mean residual| - mean_tolerance_percent)^2`` per wind outside the tolerance and a steep one
-    for a CG below the envelope (``cg_below_max``, the radius). Nelder-Mead, ``evaluations``
-    geometries (about 15 s each on two cores). Returns every candidate evaluated, in order.
+    ``10 (|mean residual| - mean_tolerance_percent)^2`` per wind outside the tolerance. A CG below the
+    envelope (``cg_below > cg_below_max``, the radius) is refused outright (not evaluated). One local
+    Nelder-Mead run of ``evaluations`` geometries (about 11 s each on two cores): it maps the
+    frontier near ``start``, it does not prove a global optimum. Returns every candidate evaluated.
     """
     from scipy.optimize import minimize
 
     seen: list[SpreadCandidate] = []
 
     def cost(x: NDArray[np.float64]) -> float:
+        if x[2] > cg_below_max:
+            return 1.0e6
         try:
             geometry = geometry_for_calm_pitch(params, *map(float, x))
         except ValueError:
@@ -637,7 +640,7 @@ def spread_search(
         if not math.isfinite(candidate.worst_spread_percent):
             return 1.0e4
         penalty = sum(max(0.0, abs(r.mean_residual_percent) - mean_tolerance_percent) ** 2 for r in candidate.rows)
-        return -candidate.worst_spread_percent + 10.0 * penalty + 100.0 * max(0.0, x[2] - cg_below_max) ** 2
+        return -candidate.worst_spread_percent + 10.0 * penalty
 
     x0 = np.asarray(start, dtype=float)
     steps = np.diag([0.3, 0.1, -0.5, 0.3])
@@ -778,7 +781,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             calm = math.degrees(zero_wind_pitch(HullModel.from_params(preset)))
             keys = ("ct_aft", "ct_below", "cg_aft", "cg_below", "cm_aft", "cm_below")
             shipped = spread_candidate(preset, {f"hull.{k}": getattr(hull, k) for k in keys}, jobs=2)
-            print(f"Spread study from {path} (means within 4.5 %, CG inside the envelope):\n")
+            print(f"Spread study from {path} (penalty on means outside 4.5 %, CG inside the envelope):\n")
             found = spread_search(
                 preset,
                 (hull.ct_aft, hull.ct_below, hull.cg_below, calm),

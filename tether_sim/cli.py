@@ -448,8 +448,10 @@ def _cmd_spectral(args: argparse.Namespace) -> dict[str, Any]:
     from .plots import plot_spectral
     from .studies import TABLE3_PUBLISHED, table3_conditions
 
+    if args.table3 and (args.wind is not None or args.sigma is not None):
+        raise UsageError("--table3 runs the note's own winds and intensities: drop --wind and --sigma")
     base = _study_params(args, wind="wind.speed", sigma="turbulence.sigma", duration="turbulence.duration")
-    if base.turbulence.sigma <= 0.0:
+    if not args.table3 and base.turbulence.sigma <= 0.0:
         raise UsageError(f"--sigma {base.turbulence.sigma:g}: expected a gust intensity > 0 m/s")
     if not args.table3:
         estimate = spectral_tension(base)
@@ -480,14 +482,14 @@ def _cmd_spectral(args: argparse.Namespace) -> dict[str, Any]:
         # the linear response is proportional to sigma: one linearisation per wind, at unit intensity
         try:
             unit = spectral_tension(with_overrides(base, {"wind.speed": wind, "turbulence.sigma": 1.0}))
-        except (TrimError, StaticsError, ValueError) as exc:  # unstable or no trim: reported per row
+        except (TrimError, StaticsError, CoupledSolverError, ValueError) as exc:  # reported per row
             unit, error = None, str(exc)
         for sigma in sorted(s for s, w in conditions if w == wind):
-            published = TABLE3_PUBLISHED.get((sigma, wind), (math.nan, math.nan, math.nan))
+            published = TABLE3_PUBLISHED.get((sigma, wind), (None, None, None))
             row: dict[str, Any] = {"gust_sigma_target_mps": sigma, "wind_mps": wind}
-            if unit is None:
-                row.update(gust_sigma_simulated_mps=math.nan, tension_top_trim_N=math.nan,
-                           tension_top_std_N=math.nan, tension_ground_std_N=math.nan)
+            if unit is None:  # None: empty in the CSV, null in the JSON
+                row.update(gust_sigma_simulated_mps=None, tension_top_trim_N=None,
+                           tension_top_std_N=None, tension_ground_std_N=None)
             else:
                 row.update(gust_sigma_simulated_mps=sigma * unit.gust_sigma_mps, tension_top_trim_N=unit.tension_top_N,
                            tension_top_std_N=sigma * unit.tension_top_std_N,
@@ -501,11 +503,16 @@ def _cmd_spectral(args: argparse.Namespace) -> dict[str, Any]:
         writer.writeheader()
         writer.writerows(rows)
     _write_json(out / "spectral_table3.json", rows)
-    compared = [r for r in rows if math.isfinite(r["published_tension_top_std_N"]) and not r["error"]]
-    diffs = [100.0 * (r["tension_top_std_N"] / r["published_tension_top_std_N"] - 1.0) for r in compared]
+    # against the published rows per m/s of *simulated* intensity (the note's scatter 0.82-0.90 for 0.9)
+    compared = [r for r in rows if r["published_tension_top_std_N"] is not None and not r["error"]]
+    diffs = [
+        100.0 * (r["tension_top_std_N"] / r["gust_sigma_simulated_mps"]
+                 / (r["published_tension_top_std_N"] / r["published_gust_sigma_simulated_mps"]) - 1.0)
+        for r in compared
+    ]
     return {"rows": len(rows), "failed": sum(bool(r["error"]) for r in rows), "out": str(out),
-            "std_diff_vs_published_pct_min": min(diffs, default=math.nan),
-            "std_diff_vs_published_pct_max": max(diffs, default=math.nan)}
+            "spread_per_sigma_diff_vs_published_pct_min": min(diffs, default=None),
+            "spread_per_sigma_diff_vs_published_pct_max": max(diffs, default=None)}
 
 
 def _cmd_figures(args: argparse.Namespace) -> dict[str, Any]:

@@ -467,7 +467,7 @@ def confluence_point_jacobian(
 
 @dataclass(frozen=True)
 class HullTrim:
-    """The hull at rest in a steady horizontal wind, and the tether force that holds it.
+    """The hull at rest in a steady wind (horizontal, or tilted by a vertical wind), and the tether's force on it.
 
     Angles in rad. ``tether_force`` is the force of the tether on the hull, ground frame, N:
     ``-tension (cos phi_top, sin phi_top)``; ``phi_top`` is the tether's top tangent angle from
@@ -537,8 +537,9 @@ def trim(
 ) -> HullTrim:
     """Trim the hull alone in a steady horizontal wind ``wind_speed`` (m/s, along +X) at density ``rho``.
 
-    ``vertical_wind`` (m/s, + up; default 0) tilts the steady wind: the quasi-static re-trim in a
-    slow vertical gust (the zero-frequency limit of :mod:`tether_sim.linear`'s transfer function).
+    ``vertical_wind`` (m/s, + up; default 0) tilts the steady wind: the hull's quasi-static re-trim in
+    a slow vertical gust (at fixed density, with the gust on the hull only, the zero-frequency limit of
+    :mod:`tether_sim.linear`'s transfer function; test_linear.py).
 
     The moment about the confluence point of aero, weight and buoyancy must vanish; that fixes
     ``theta`` (= ``alpha`` for a hull at rest in a horizontal wind). Of its roots we take the one the
@@ -585,11 +586,13 @@ def pitch_balance(
 ) -> HullTrim:
     """The tether force that holds the hull at rest at a GIVEN pitch ``theta`` (rad): force balance only.
 
-    Same conventions as :func:`trim`, whose result it is when ``theta`` is the trim pitch; at any
-    other pitch the moment about the confluence point (``moment``, N m) is not zero. Used to ask
-    which pitch a published tension implies.
+    Same conventions as :func:`trim` (``vertical_wind``, m/s + up, tilts the wind), whose result it is
+    when ``theta`` is the trim pitch; at any other pitch the moment about the confluence point
+    (``moment``, N m) is not zero. Used to ask which pitch a published tension implies.
     """
     u, rho, theta, vertical = float(wind_speed), float(rho), float(theta), float(vertical_wind)
+    if not math.isfinite(vertical):
+        raise ValueError(f"vertical_wind = {vertical!r}: expected a finite speed (m/s)")
     c, s, aa, nn, _, _, _ = _loads(model, theta, 0.0, 0.0, u, vertical, rho, _Scalar)
     # Aero in ground axes; weight and buoyancy are vertical whatever the pitch, so add them in the
     # ground frame directly (exact zero-wind answer: no rotation round-off).

@@ -35,6 +35,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -49,6 +50,7 @@ ComplexArray = NDArray[np.complex128]
 
 __all__ = [
     "GUST_STEP_MPS",
+    "MAX_MODAL_CONDITION",
     "LinearisedStep",
     "Mode",
     "SpectralEstimate",
@@ -56,6 +58,10 @@ __all__ = [
     "spectral_tension",
     "trim_modes",
 ]
+
+MAX_MODAL_CONDITION = 1.0e8
+"""Condition number of A's eigenvector matrix above which :meth:`LinearisedStep.response` solves
+directly instead of summing modes (measured ~1e4 at the defaults)."""
 
 GUST_STEP_MPS = 1.0e-4
 """Size (m/s) of the gust perturbation of the central differences: small against any gust of
@@ -72,7 +78,8 @@ class Mode:
     @property
     def damping_ratio(self) -> float:
         omega = 2.0 * math.pi * self.frequency_hz
-        return -self.growth_rate_per_s / math.hypot(self.growth_rate_per_s, omega)
+        size = math.hypot(self.growth_rate_per_s, omega)
+        return -self.growth_rate_per_s / size if size > 0.0 else 0.0
 
 
 class _GustInputWind:
@@ -126,9 +133,13 @@ class LinearisedStep:
     dt: float
     trim: TrimState
 
+    @cached_property
+    def _eigen(self) -> tuple[ComplexArray, ComplexArray]:
+        return np.linalg.eig(self.transition)
+
     def modes(self) -> list[Mode]:
         """Eigenmodes of A, least damped first; modes beyond the step's Nyquist frequency are not resolved."""
-        eigenvalues = np.linalg.eigvals(self.transition)
+        eigenvalues = self._eigen[0]
         modes = [
             Mode(math.log(abs(lam)) / self.dt, abs(math.atan2(lam.imag, lam.real)) / (2.0 * math.pi * self.dt))
             for lam in eigenvalues
@@ -148,21 +159,27 @@ class LinearisedStep:
         frequency = np.atleast_1d(np.asarray(frequency_hz, dtype=float))
         if not np.all(np.isfinite(frequency)) or np.any(frequency < 0.0):
             raise ValueError("frequency_hz: expected finite frequencies >= 0 Hz")
-        eigenvalues, vectors = np.linalg.eig(self.transition)
+        eigenvalues, vectors = self._eigen
         if np.max(np.abs(eigenvalues)) >= 1.0:
-            worst = max(self.modes(), key=lambda m: m.growth_rate_per_s)
+            worst = self.modes()[0]
             raise ValueError(
                 f"the trim is dynamically unstable (a {worst.frequency_hz:.3g} Hz mode grows at "
                 f"{worst.growth_rate_per_s:.3g} 1/s): a gust response has no periodic steady state"
             )
-        inverse = np.linalg.inv(vectors)
-        modal_old, modal_new = inverse @ self.gust_old, inverse @ self.gust_new  # (n, m)
-        modal_output = self.outputs[output] @ vectors  # (n,)
         omega = 2.0 * math.pi * frequency
         shift = np.exp(1j * omega * self.dt)  # E
         delay = np.exp(-1j * np.outer(omega, self.delays_s))  # (K, m)
-        forcing = delay @ modal_old.T + shift[:, None] * (delay @ modal_new.T)  # (K, n)
-        return (forcing / (shift[:, None] - eigenvalues[None, :])) @ modal_output
+        row = self.outputs[output]
+        if np.linalg.cond(vectors) > MAX_MODAL_CONDITION:
+            # nearly defective A: the modal sum loses digits; solve (E I - A) x = forcing per frequency
+            eye = np.eye(self.transition.shape[0])
+            forcing = delay @ self.gust_old.T + shift[:, None] * (delay @ self.gust_new.T)  # (K, n)
+            solves = (np.linalg.solve(e * eye - self.transition, f) for e, f in zip(shift, forcing, strict=True))
+            return np.array([row @ x for x in solves])
+        inverse = np.linalg.inv(vectors)
+        modal_old, modal_new = inverse @ self.gust_old, inverse @ self.gust_new  # (n, m)
+        modal_forcing = delay @ modal_old.T + shift[:, None] * (delay @ modal_new.T)  # (K, n)
+        return (modal_forcing / (shift[:, None] - eigenvalues[None, :])) @ (row @ vectors)
 
 
 def linearise(params: Params, *, relative_step: float = 1e-6, gust_inputs: bool = True) -> LinearisedStep:
@@ -201,8 +218,9 @@ def linearise(params: Params, *, relative_step: float = 1e-6, gust_inputs: bool 
         minus[i] -= h
         columns.append((step_from(plus) - step_from(minus)) / (2.0 * h))
     transition = np.column_stack(columns)
-
+    system.reset()  # positions and delays at trim, not at the last perturbed step
     x_nodes, _ = node_positions(system.Y, system.props)
+    x_hull = float(system.X[0])
     targets: list[int | None] = [None]
     if gust_inputs and params.wind.gusts_on_tether:
         targets += list(range(system.props.nodes))
@@ -216,8 +234,8 @@ def linearise(params: Params, *, relative_step: float = 1e-6, gust_inputs: bool 
             new = (gust_step(target, 0.0, h / dt) - gust_step(target, 0.0, -h / dt)) / (2.0 * h)
             old_columns.append(both - new)
             new_columns.append(new)
-            x = float(system.X[0]) if target is None else float(x_nodes[target])
-            delays.append((x - float(system.X[0])) / speed if speed > 0.0 else 0.0)
+            x = x_hull if target is None else float(x_nodes[target])
+            delays.append((x - x_hull) / speed if speed > 0.0 else 0.0)
     system.reset()
     n = z_trim.size
     gust_old = np.column_stack(old_columns) if old_columns else np.zeros((n, 0))
@@ -267,6 +285,8 @@ class SpectralEstimate:
 
     def variance_below(self, frequency_hz: float, output: str = "tension_top") -> float:
         """Share (0..1) of the predicted tension variance at frequencies <= ``frequency_hz`` (Hz)."""
+        if output not in ("tension_top", "tension_ground"):
+            raise ValueError(f"output = {output!r}: expected 'tension_top' or 'tension_ground'")
         response = self.response_top if output == "tension_top" else self.response_ground
         density = np.abs(response) ** 2 * self.gust_psd
         return float(np.sum(density[self.frequency_hz <= frequency_hz]) / np.sum(density))

@@ -212,7 +212,10 @@ class CoupledSystem:
 
     @property
     def state_vector(self) -> Array:
-        """A copy of the whole state ``z = [Y_0 .. Y_{N-1}, X]`` (tether nodes, then the hull), as Newton sees it."""
+        """A copy of the whole state ``z = [Y_0 .. Y_{N-1}, X]`` (tether nodes, then the hull), as Newton sees it.
+
+        Setting it replaces the state (same layout) and forgets the step history of the predictor.
+        """
         return np.concatenate((self.Y.ravel(), self.X))
 
     @state_vector.setter
@@ -220,8 +223,11 @@ class CoupledSystem:
         z = np.asarray(z, dtype=float)
         if z.shape != (self._n_cable + HULL_STATES,):
             raise ValueError(f"state vector of shape {z.shape}: expected ({self._n_cable + HULL_STATES},)")
+        if not np.all(np.isfinite(z)):
+            raise ValueError("state vector: expected finite values")
         self.Y = z[: self._n_cable].reshape(-1, 4).copy()
         self.X = z[self._n_cable :].copy()
+        self._history = []  # a new state: the predictor must not extrapolate from the old trajectory
 
     @property
     def unknown_scales(self) -> Array:
