@@ -23,8 +23,10 @@ def test_spectral_std_predicts_the_time_domain_run() -> None:
     the linear interpolation of the synthesised gust samples; together measured at 0.1 % here. The
     bound, 1 %, sits well under the smallest modelled effect the estimate must carry: the gust load
     on the tether's nodes, which raises the std by about 5 % at this wind (asserted below: the
-    hull-only estimate must miss the run by more than 2.5 %). It also catches any factor error
-    in the spectrum's conversion (1/U: x 4.2 here) or in Veers' amplitudes (sqrt 2).
+    hull-only estimate must miss the run by more than 2.5 %). It also catches a factor error in the
+    estimate's own spectral sum (per Hz against per rad/s: 2 pi; the harmonic spacing) or a Veers
+    amplitude that does not carry S d_omega (the simulated intensity must equal the estimate's). The
+    spectrum itself, shared by both sides, is checked against its definition in test_wind.py.
     """
     params = load_params(
         overrides={"wind.speed": 17.5, "turbulence.sigma": 0.3, "turbulence.duration": 600.0, "turbulence.seed": 5}

@@ -446,7 +446,7 @@ def _spectral_summary(estimate: Any) -> dict[str, Any]:
 def _cmd_spectral(args: argparse.Namespace) -> dict[str, Any]:
     from .linear import spectral_tension
     from .plots import plot_spectral
-    from .studies import TABLE3_PUBLISHED, table3_conditions
+    from .studies import spectral_table3
 
     if args.table3 and (args.wind is not None or args.sigma is not None):
         raise UsageError("--table3 runs the note's own winds and intensities: drop --wind and --sigma")
@@ -476,28 +476,7 @@ def _cmd_spectral(args: argparse.Namespace) -> dict[str, Any]:
     if not args.out:
         raise UsageError("--table3 writes DIR/spectral_table3.csv: give --out DIR")
     out = _out_dir(args.out)
-    rows = []
-    conditions = table3_conditions()
-    for wind in sorted({w for _, w in conditions}):
-        # the linear response is proportional to sigma: one linearisation per wind, at unit intensity
-        try:
-            unit = spectral_tension(with_overrides(base, {"wind.speed": wind, "turbulence.sigma": 1.0}))
-        except (TrimError, StaticsError, CoupledSolverError, ValueError) as exc:  # reported per row
-            unit, error = None, str(exc)
-        for sigma in sorted(s for s, w in conditions if w == wind):
-            published = TABLE3_PUBLISHED.get((sigma, wind), (None, None, None))
-            row: dict[str, Any] = {"gust_sigma_target_mps": sigma, "wind_mps": wind}
-            if unit is None:  # None: empty in the CSV, null in the JSON
-                row.update(gust_sigma_simulated_mps=None, tension_top_trim_N=None,
-                           tension_top_std_N=None, tension_ground_std_N=None)
-            else:
-                row.update(gust_sigma_simulated_mps=sigma * unit.gust_sigma_mps, tension_top_trim_N=unit.tension_top_N,
-                           tension_top_std_N=sigma * unit.tension_top_std_N,
-                           tension_ground_std_N=sigma * unit.tension_ground_std_N)
-            row.update(published_gust_sigma_simulated_mps=published[0], published_tension_top_mean_N=published[1],
-                       published_tension_top_std_N=published[2], error="" if unit is not None else error)
-            rows.append(row)
-    rows.sort(key=lambda r: (r["gust_sigma_target_mps"], r["wind_mps"]))
+    rows = spectral_table3(base)
     with open(out / "spectral_table3.csv", "w", newline="", encoding="utf-8") as stream:
         writer = csv.DictWriter(stream, fieldnames=list(rows[0]))
         writer.writeheader()

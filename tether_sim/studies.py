@@ -19,7 +19,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .cable import node_positions
+from .linear import spectral_tension
 from .params import Params, with_overrides
+from .statics import StaticsError
 from .system import CoupledSolverError, CoupledSystem, TrimError
 from .telemetry import Telemetry
 from .wind import WindField
@@ -380,6 +382,39 @@ def run_table3(
 # --------------------------------------------------------------------------------------------
 # Figures 3 and 4: sweeps of the discrete gust
 # --------------------------------------------------------------------------------------------
+
+
+def spectral_table3(params: Params) -> list[dict[str, Any]]:
+    """The 24 Table 3 conditions by the linearised response (:func:`tether_sim.linear.spectral_tension`).
+
+    The linear response is proportional to sigma: one linearisation per wind at unit intensity,
+    scaled for each condition. A wind without an estimate (dynamically unstable trim, no trim,
+    solver failure) gives its rows ``None`` numbers and the reason in ``error``. Rows sorted by
+    (sigma, wind), with the published values where the note gives them (else ``None``).
+    """
+    rows = []
+    conditions = table3_conditions()
+    for wind in sorted({w for _, w in conditions}):
+        try:
+            unit = spectral_tension(with_overrides(params, {"wind.speed": wind, "turbulence.sigma": 1.0}))
+            error = ""
+        except (TrimError, StaticsError, CoupledSolverError, ValueError) as exc:
+            unit, error = None, str(exc)
+        for sigma in sorted(s for s, w in conditions if w == wind):
+            published = TABLE3_PUBLISHED.get((sigma, wind), (None, None, None))
+            row: dict[str, Any] = {"gust_sigma_target_mps": sigma, "wind_mps": wind}
+            if unit is None:
+                row.update(gust_sigma_simulated_mps=None, tension_top_trim_N=None,
+                           tension_top_std_N=None, tension_ground_std_N=None)
+            else:
+                row.update(gust_sigma_simulated_mps=sigma * unit.gust_sigma_mps, tension_top_trim_N=unit.tension_top_N,
+                           tension_top_std_N=sigma * unit.tension_top_std_N,
+                           tension_ground_std_N=sigma * unit.tension_ground_std_N)
+            row.update(published_gust_sigma_simulated_mps=published[0], published_tension_top_mean_N=published[1],
+                       published_tension_top_std_N=published[2], error=error)
+            rows.append(row)
+    rows.sort(key=lambda r: (r["gust_sigma_target_mps"], r["wind_mps"]))
+    return rows
 
 
 def _discrete_worker(args: tuple[Params, float]) -> RunResult:
