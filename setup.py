@@ -22,7 +22,7 @@ setup(
     # The ROS-free core's needs (mcap writes the bags, pure Python); versions are pinned in
     # requirements.txt. ROS 2 itself (rclpy, the message packages) comes from the distribution in a
     # colcon workspace, or from requirements-ros.txt (PyPI wheels); it is never installed from here.
-    install_requires=["numpy", "scipy", "pyyaml", "matplotlib", "mcap", "mcap-ros2-support"],
+    install_requires=["numpy", "scipy", "numba", "pyyaml", "matplotlib", "mcap", "mcap-ros2-support"],
     zip_safe=True,
     entry_points={
         "console_scripts": [

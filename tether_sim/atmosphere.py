@@ -6,9 +6,12 @@ troposphere (below 11 km), which is all a tethered aerostat reaches.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from .jit import compiled
 from .params import AtmosphereParams
 
 SEA_LEVEL_TEMPERATURE_K = 288.15
@@ -39,3 +42,23 @@ def air_density(atmosphere: AtmosphereParams, height_above_anchor_m: ArrayLike) 
     if atmosphere.model == "fixed":
         return np.full_like(heights, atmosphere.density)
     return isa_density(atmosphere.anchor_altitude + heights)
+
+
+def atmosphere_constants(atmosphere: AtmosphereParams) -> NDArray[np.float64]:
+    """The atmosphere as the compiled step sees it: ``[fixed (1.0) or ISA (0.0), density, anchor altitude]``."""
+    return np.array([1.0 if atmosphere.model == "fixed" else 0.0, atmosphere.density, atmosphere.anchor_altitude])
+
+
+@compiled
+def density_at(constants: NDArray[np.float64], height_above_anchor_m: float) -> float:
+    """Air density (kg/m^3) at one height (m above the anchor): :func:`air_density` for compiled code.
+
+    ``constants`` from :func:`atmosphere_constants`. The ISA branch is :func:`isa_density`'s formula
+    for one point (same clip, same operations).
+    """
+    if constants[0] != 0.0:
+        return constants[1]
+    h = min(max(constants[2] + height_above_anchor_m, -1000.0), TROPOPAUSE_M)
+    temperature = SEA_LEVEL_TEMPERATURE_K - LAPSE_RATE_K_PER_M * h
+    pressure = SEA_LEVEL_PRESSURE_PA * math.pow(temperature / SEA_LEVEL_TEMPERATURE_K, _EXPONENT)
+    return pressure / (GAS_CONSTANT_AIR * temperature)

@@ -51,13 +51,18 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
 
-from .atmosphere import air_density
-from .newton import NewtonConvergenceError, NewtonSettings, newton_solve
+from .atmosphere import air_density, atmosphere_constants, density_at
+from .jit import compiled
 from .params import AtmosphereParams, Params
+from .wind import SteadyWind, WindKernel, winds_into
+
+if TYPE_CHECKING:
+    from .wind import WindModel
 
 Array = NDArray[np.float64]
 WindFunction = Callable[[Array, Array, float], tuple[Array, Array]]
@@ -68,7 +73,8 @@ BANDS = (5, 5)  # (lower, upper) bandwidth of the Jacobian
 
 # Scales that make the Newton tolerances dimensionless: velocities in m/s, angles in rad,
 # strain in units of 1e-3 (the working strain of a taut tether is of that order).
-_STATE_SCALE = np.array([1.0, 1.0, 1.0, 1.0e-3])
+STRAIN_SCALE = 1.0e-3
+STATE_SCALE = np.array([1.0, 1.0, 1.0, STRAIN_SCALE])
 
 
 class CableSolverError(RuntimeError):
@@ -125,6 +131,22 @@ class CableProperties:
             atmosphere=params.atmosphere,
         )
 
+    def constants(self) -> Array:
+        """The tether as one float array for compiled code (indices ``C_*`` of this module), built once."""
+        cached = self.__dict__.get("_constants")
+        if cached is None:
+            cached = np.array([
+                self.ds, self.mass_per_length, self.weight_per_length, self.axial_stiffness,
+                self.drag_coefficient_tangential, self.drag_coefficient_normal, self.tension_floor,
+                self.slack_axial_stiffness,
+            ])
+            object.__setattr__(self, "_constants", cached)
+        return cached
+
+    def atmosphere_constants(self) -> Array:
+        """The atmosphere for compiled code (:func:`tether_sim.atmosphere.atmosphere_constants`)."""
+        return atmosphere_constants(self.atmosphere)
+
     @property
     def arc_length(self) -> Array:
         """Unstretched arc length of every node (m), anchor first."""
@@ -147,6 +169,9 @@ class CableProperties:
 # taut tether.
 SLACK_SWITCH_STRAIN = 2.0e-5
 
+# Indices of CableProperties.constants(), the tether as compiled code sees it.
+C_DS, C_MASS, C_WEIGHT, C_EA, C_DRAG_T, C_DRAG_N, C_FLOOR, C_SLACK = range(8)
+
 
 @dataclass(frozen=True)
 class ConstitutiveTerms:
@@ -164,10 +189,31 @@ class ConstitutiveTerms:
     d2N: Array
 
 
-def _softplus(x: Array) -> tuple[Array, Array, Array]:
+@compiled
+def _softplus(x: float) -> tuple[float, float, float]:
     """ln(1 + e^x) and its first two derivatives, overflow-free."""
-    sig = 0.5 * (1.0 + np.tanh(0.5 * x))
-    return np.logaddexp(0.0, x), sig, sig * (1.0 - sig)
+    sig = 0.5 * (1.0 + math.tanh(0.5 * x))
+    return max(x, 0.0) + math.log1p(math.exp(-abs(x))), sig, sig * (1.0 - sig)
+
+
+@compiled
+def constitutive_at(eps: float, axial_stiffness: float, floor: float, slack_stiffness: float) -> tuple[
+        float, float, float, float]:
+    """``(T, dT/deps, dN/deps, d2N/deps2)`` (N) at one strain: the law of :func:`constitutive`."""
+    width = floor / axial_stiffness
+    sp, sp1, sp2 = _softplus((eps - width) / width)
+    T = floor + floor * sp
+    dT = axial_stiffness * sp1
+    d2T = (axial_stiffness / width) * sp2
+    s = SLACK_SWITCH_STRAIN
+    _, c1, c2 = _softplus(-eps / s)
+    return T, dT, dT + slack_stiffness * c1, d2T - (slack_stiffness / s) * c2
+
+
+@compiled
+def _constitutive_into(eps: Array, c: Array, T: Array, dT: Array, dN: Array, d2N: Array) -> None:
+    for j in range(eps.size):
+        T[j], dT[j], dN[j], d2N[j] = constitutive_at(eps[j], c[C_EA], c[C_FLOOR], c[C_SLACK])
 
 
 def constitutive(eps: Array, props: CableProperties) -> ConstitutiveTerms:
@@ -186,17 +232,11 @@ def constitutive(eps: Array, props: CableProperties) -> ConstitutiveTerms:
     matrix. The compression force acts along the tether in the axial equation only; the tension
     ``T`` the rest of the model and all outputs see stays ``>= T_f``.
     """
-    ea = props.axial_stiffness
-    floor = props.tension_floor
-    width = floor / ea
-    sp, sp1, sp2 = _softplus((eps - width) / width)
-    T = floor + floor * sp
-    dT = ea * sp1
-    d2T = (ea / width) * sp2
-    k_c = props.slack_axial_stiffness
-    s = SLACK_SWITCH_STRAIN
-    _, c1, c2 = _softplus(-eps / s)
-    return ConstitutiveTerms(T=T, dT=dT, dN=dT + k_c * c1, d2N=d2T - (k_c / s) * c2)
+    values = np.asarray(eps, dtype=float)
+    flat = np.ascontiguousarray(values).ravel()
+    out = [np.empty(flat.size) for _ in range(4)]
+    _constitutive_into(flat, props.constants(), *out)
+    return ConstitutiveTerms(*(a.reshape(values.shape) for a in out))
 
 
 def tension(eps: Array, props: CableProperties) -> Array:
@@ -232,21 +272,42 @@ class Environment:
     wind_z: Array
 
 
+@compiled
+def positions_into(Y: Array, ds: float, x: Array, z: Array) -> None:
+    """Node positions (m, ground frame, anchor at the origin): trapezoidal integral of (1+eps) t ds."""
+    half = 0.5 * ds
+    x[0] = 0.0
+    z[0] = 0.0
+    stretch = 1.0 + Y[0, EPS]
+    dx_prev, dz_prev = stretch * math.cos(Y[0, PHI]), stretch * math.sin(Y[0, PHI])
+    for j in range(1, Y.shape[0]):
+        stretch = 1.0 + Y[j, EPS]
+        dx, dz = stretch * math.cos(Y[j, PHI]), stretch * math.sin(Y[j, PHI])
+        x[j] = x[j - 1] + half * (dx_prev + dx)
+        z[j] = z[j - 1] + half * (dz_prev + dz)
+        dx_prev, dz_prev = dx, dz
+
+
 def node_positions(Y: Array, props: CableProperties) -> tuple[Array, Array]:
     """Node positions (m, ground frame, anchor at the origin): trapezoidal integral of (1+eps) t ds."""
-    stretch = 1.0 + Y[:, EPS]
-    dx = stretch * np.cos(Y[:, PHI])
-    dz = stretch * np.sin(Y[:, PHI])
-    half = 0.5 * props.ds
-    x = np.concatenate(([0.0], np.cumsum(half * (dx[:-1] + dx[1:]))))
-    z = np.concatenate(([0.0], np.cumsum(half * (dz[:-1] + dz[1:]))))
+    x, z = np.empty(Y.shape[0]), np.empty(Y.shape[0])
+    positions_into(np.ascontiguousarray(Y, dtype=float), props.ds, x, z)
     return x, z
+
+
+@compiled
+def environment_into(x: Array, z: Array, t: float, wind: WindKernel, atmosphere: Array,
+                     density: Array, wind_x: Array, wind_z: Array) -> None:
+    """Density and the wind the tether sees (:func:`tether_sim.wind.winds_into`) at nodes (x, z) (m), time t (s)."""
+    for j in range(x.size):
+        density[j] = density_at(atmosphere, z[j])
+    winds_into(wind, x, z, t, 0, wind_x, wind_z)
 
 
 def sample_environment(
     x: Array, z: Array, t: float, wind: WindFunction | None, atmosphere: AtmosphereParams
 ) -> Environment:
-    """Wind and density at points (x, z) (m above the anchor) at time t (s)."""
+    """Wind and density at points (x, z) (m above the anchor) at time t (s), from a wind function."""
     density = air_density(atmosphere, z)
     if wind is None:
         zeros = np.zeros_like(x)
@@ -257,83 +318,204 @@ def sample_environment(
     return Environment(density, wind_x, wind_z)
 
 
-def uniform_wind(speed_x: float, speed_z: float = 0.0) -> WindFunction:
+def uniform_wind(speed_x: float, speed_z: float = 0.0) -> SteadyWind:
     """A steady, uniform wind (m/s, ground frame)."""
-
-    def wind(x: Array, z: Array, t: float) -> tuple[Array, Array]:
-        return np.full_like(x, speed_x), np.full_like(x, speed_z)
-
-    return wind
+    return SteadyWind(speed_x, speed_z)
 
 
 # --------------------------------------------------------------------------------------------
-# Node terms M, K, F and their derivatives
+# Node terms M, K, F and the box equations, one node and one box at a time (compiled)
 # --------------------------------------------------------------------------------------------
 
 
-@dataclass(frozen=True)
-class _NodeTerms:
-    """K(Y) z pieces, F(Y) and dF/dY at every node of one time level (arrays of shape (N,))."""
+@compiled
+def node_terms_into(Y: Array, density: Array, wind_x: Array, wind_z: Array, c: Array, terms: Array) -> None:
+    """K's pieces, F and dF/dY at every node: ``terms[j] = [T, dT, dN, d2N, F1, F2, dF1 (4), dF2 (4)]``.
 
-    T: Array
-    dT: Array
-    dN: Array
-    d2N: Array
-    F1: Array
-    F2: Array
-    dF1: Array  # (N, 4): d F1 / d [u, v, phi, eps]
-    dF2: Array  # (N, 4)
-
-
-def _node_terms(Y: Array, env: Environment, props: CableProperties) -> _NodeTerms:
-    u, v, phi, eps = Y[:, U], Y[:, V], Y[:, PHI], Y[:, EPS]
-    c, s = np.cos(phi), np.sin(phi)
-    wind_t = env.wind_x * c + env.wind_z * s  # wind along the tangent
-    wind_n = -env.wind_x * s + env.wind_z * c  # wind along the normal
-    ur = u - wind_t
-    vr = v - wind_n
-    stretch = 1.0 + eps
-    ct = props.drag_coefficient_tangential * env.density
-    cn = props.drag_coefficient_normal * env.density
-    w = props.weight_per_length
-    law = constitutive(eps, props)
-    F1 = w * s + ct * ur * np.abs(ur) * stretch
-    F2 = w * c + cn * vr * np.abs(vr) * stretch
-    dF1 = np.zeros((len(u), 4))
-    dF2 = np.zeros((len(u), 4))
-    dF1[:, U] = 2.0 * ct * np.abs(ur) * stretch
-    dF1[:, PHI] = w * c - 2.0 * ct * np.abs(ur) * stretch * wind_n  # d u_r / d phi = -W_n
-    dF1[:, EPS] = ct * ur * np.abs(ur)
-    dF2[:, V] = 2.0 * cn * np.abs(vr) * stretch
-    dF2[:, PHI] = -w * s + 2.0 * cn * np.abs(vr) * stretch * wind_t  # d v_r / d phi = +W_t
-    dF2[:, EPS] = cn * vr * np.abs(vr)
-    return _NodeTerms(law.T, law.dT, law.dN, law.d2N, F1, F2, dF1, dF2)
+    ``F1 = w sin(phi) + D_t``, ``F2 = w cos(phi) + D_n`` with the drag on the velocity relative to the
+    air, ``u_r = u - W.t``, ``v_r = v - W.n``; ``dF/d[u, v, phi, eps]`` analytic (``d u_r/d phi = -W_n``,
+    ``d v_r/d phi = +W_t``).
+    """
+    w = c[C_WEIGHT]
+    for j in range(Y.shape[0]):
+        u, v, phi, eps = Y[j, U], Y[j, V], Y[j, PHI], Y[j, EPS]
+        cs, sn = math.cos(phi), math.sin(phi)
+        wind_t = wind_x[j] * cs + wind_z[j] * sn  # wind along the tangent
+        wind_n = -wind_x[j] * sn + wind_z[j] * cs  # wind along the normal
+        ur = u - wind_t
+        vr = v - wind_n
+        stretch = 1.0 + eps
+        ct = c[C_DRAG_T] * density[j]
+        cn = c[C_DRAG_N] * density[j]
+        T, dT, dN, d2N = constitutive_at(eps, c[C_EA], c[C_FLOOR], c[C_SLACK])
+        terms[j, 0], terms[j, 1], terms[j, 2], terms[j, 3] = T, dT, dN, d2N
+        terms[j, 4] = w * sn + ct * ur * abs(ur) * stretch
+        terms[j, 5] = w * cs + cn * vr * abs(vr) * stretch
+        terms[j, 6] = 2.0 * ct * abs(ur) * stretch
+        terms[j, 7] = 0.0
+        terms[j, 8] = w * cs - 2.0 * ct * abs(ur) * stretch * wind_n
+        terms[j, 9] = ct * ur * abs(ur)
+        terms[j, 10] = 0.0
+        terms[j, 11] = 2.0 * cn * abs(vr) * stretch
+        terms[j, 12] = -w * sn + 2.0 * cn * abs(vr) * stretch * wind_t
+        terms[j, 13] = cn * vr * abs(vr)
 
 
-def _m_times(Y: Array, Z: Array, m: float) -> Array:
-    """M(Y) Z row by row, for arrays of nodes (M is affine in Y)."""
-    out = np.empty_like(Z)
-    out[:, 0] = m * (Z[:, U] - Y[:, V] * Z[:, PHI])
-    out[:, 1] = m * (Z[:, V] + Y[:, U] * Z[:, PHI])
-    out[:, 2] = Z[:, EPS]
-    out[:, 3] = (1.0 + Y[:, EPS]) * Z[:, PHI]
-    return out
+# Columns of the node-terms table filled by node_terms_into.
+T_T, T_DT, T_DN, T_D2N, T_F1, T_F2, T_DF1, T_DF2 = 0, 1, 2, 3, 4, 5, 6, 10
+NODE_TERMS = 14
 
 
-def _k_mean_times(Ya: Array, Yb: Array, ta: _NodeTerms, tb: _NodeTerms, sa: slice, sb: slice) -> Array:
-    """K_level (Y_b - Y_a) with K_level = (K(Y_a) + K(Y_b))/2, for every box."""
-    diff = Yb - Ya
-    mean = 0.5 * (Ya + Yb)
-    out = np.empty_like(diff)
-    out[:, 0] = -0.5 * (ta.dN[sa] + tb.dN[sb]) * diff[:, EPS]
-    out[:, 1] = -0.5 * (ta.T[sa] + tb.T[sb]) * diff[:, PHI]
-    out[:, 2] = -diff[:, U] + mean[:, V] * diff[:, PHI]
-    out[:, 3] = -diff[:, V] - mean[:, U] * diff[:, PHI]
-    return out
+@compiled
+def box_rows_into(Y: Array, Y_old: Array, terms: Array, old_rows: Array, mass: float, ds: float, dt: float,
+                  theta: float, R: Array, offset: int) -> None:
+    """The 4 (N-1) box equations (the module docstring's Eq. 10) into ``R[offset:]``, box by box.
+
+    ``old_rows`` (N-1, 4): the old level's share, :func:`old_level_rows`. ``terms``: the node terms at
+    ``Y`` (:func:`node_terms_into`). ``dt = inf`` drops the time terms (the statics' equations).
+    """
+    inv2dt = 1.0 / (2.0 * dt)
+    for j in range(Y.shape[0] - 1):
+        row = offset + 4 * j
+        time_0 = time_1 = time_2 = time_3 = 0.0
+        for node in (j, j + 1):  # M(Y^theta) (Y^new - Y^old) at both nodes of the box
+            yt_u = theta * Y[node, U] + (1.0 - theta) * Y_old[node, U]
+            yt_v = theta * Y[node, V] + (1.0 - theta) * Y_old[node, V]
+            yt_e = theta * Y[node, EPS] + (1.0 - theta) * Y_old[node, EPS]
+            d_u = Y[node, U] - Y_old[node, U]
+            d_v = Y[node, V] - Y_old[node, V]
+            d_p = Y[node, PHI] - Y_old[node, PHI]
+            d_e = Y[node, EPS] - Y_old[node, EPS]
+            time_0 += mass * (d_u - yt_v * d_p)
+            time_1 += mass * (d_v + yt_u * d_p)
+            time_2 += d_e
+            time_3 += (1.0 + yt_e) * d_p
+        a, b = j, j + 1
+        diff_u = Y[b, U] - Y[a, U]
+        diff_v = Y[b, V] - Y[a, V]
+        diff_p = Y[b, PHI] - Y[a, PHI]
+        diff_e = Y[b, EPS] - Y[a, EPS]
+        mean_u = 0.5 * (Y[a, U] + Y[b, U])
+        mean_v = 0.5 * (Y[a, V] + Y[b, V])
+        # K_level (Y_b - Y_a) with K_level = (K(Y_a) + K(Y_b)) / 2
+        space_0 = -0.5 * (terms[a, T_DN] + terms[b, T_DN]) * diff_e
+        space_1 = -0.5 * (terms[a, T_T] + terms[b, T_T]) * diff_p
+        space_2 = -diff_u + mean_v * diff_p
+        space_3 = -diff_v - mean_u * diff_p
+        k = theta / ds
+        R[row] = time_0 * inv2dt + k * space_0 + 0.5 * theta * (terms[a, T_F1] + terms[b, T_F1]) + old_rows[j, 0]
+        R[row + 1] = time_1 * inv2dt + k * space_1 + 0.5 * theta * (terms[a, T_F2] + terms[b, T_F2]) + old_rows[j, 1]
+        R[row + 2] = time_2 * inv2dt + k * space_2 + old_rows[j, 2]
+        R[row + 3] = time_3 * inv2dt + k * space_3 + old_rows[j, 3]
+
+
+@compiled
+def old_level_rows(Y_old: Array, terms_old: Array, ds: float, theta: float, out: Array, scratch: Array) -> None:
+    """The old level's share of every box into ``out`` (N-1, 4): ``(1-theta) [K_old (Y_b-Y_a)/ds + (F_a+F_b)/2]``.
+
+    It is :func:`box_rows_into` at ``Y = Y_old`` with full weight (``theta = 1``) on that level and no
+    time term (``dt = inf``), scaled by ``1 - theta``. ``scratch``: 4 (N-1) floats of work space.
+    """
+    out[:, :] = 0.0
+    box_rows_into(Y_old, Y_old, terms_old, out, 1.0, ds, math.inf, 1.0, scratch, 0)
+    for j in range(Y_old.shape[0] - 1):
+        for r in range(4):
+            out[j, r] = (1.0 - theta) * scratch[4 * j + r]
+
+
+@compiled
+def box_block(j: int, Y: Array, Y_old: Array, terms: Array, mass: float, ds: float, dt: float, theta: float,
+              J: Array) -> None:
+    """d(box j's 4 equations)/d(Y_a, Y_b) at the new level into ``J`` (4, 8), analytic."""
+    for r in range(4):
+        for q in range(8):
+            J[r, q] = 0.0
+    inv2dt = 1.0 / (2.0 * dt)  # 0 for dt = inf (the statics)
+    a, b = j, j + 1
+    for offset, node in ((0, a), (4, b)):
+        yt_u = theta * Y[node, U] + (1.0 - theta) * Y_old[node, U]
+        yt_v = theta * Y[node, V] + (1.0 - theta) * Y_old[node, V]
+        yt_e = theta * Y[node, EPS] + (1.0 - theta) * Y_old[node, EPS]
+        d_p = Y[node, PHI] - Y_old[node, PHI]
+        # time term: M(Y^theta) + theta * dM/dY . delta
+        J[0, offset + U] += mass * inv2dt
+        J[0, offset + PHI] += -mass * yt_v * inv2dt
+        J[0, offset + V] += -theta * mass * d_p * inv2dt
+        J[1, offset + V] += mass * inv2dt
+        J[1, offset + PHI] += mass * yt_u * inv2dt
+        J[1, offset + U] += theta * mass * d_p * inv2dt
+        J[2, offset + EPS] += inv2dt
+        J[3, offset + PHI] += (1.0 + yt_e) * inv2dt
+        J[3, offset + EPS] += theta * d_p * inv2dt
+        # source term: theta/2 dF/dY
+        for q in range(4):
+            J[0, offset + q] += 0.5 * theta * terms[node, T_DF1 + q]
+            J[1, offset + q] += 0.5 * theta * terms[node, T_DF2 + q]
+    # space term: theta/ds * d/dY [ K_mean (Y_b - Y_a) ]
+    k = theta / ds
+    diff_p = Y[b, PHI] - Y[a, PHI]
+    diff_e = Y[b, EPS] - Y[a, EPS]
+    mean_u = 0.5 * (Y[a, U] + Y[b, U])
+    mean_v = 0.5 * (Y[a, V] + Y[b, V])
+    t_mean = 0.5 * (terms[a, T_T] + terms[b, T_T])
+    dn_mean = 0.5 * (terms[a, T_DN] + terms[b, T_DN])
+    for offset, node, sign in ((0, a, -1.0), (4, b, 1.0)):
+        # row 0: -dN_mean * diff_eps
+        J[0, offset + EPS] += k * (-sign * dn_mean - 0.5 * terms[node, T_D2N] * diff_e)
+        # row 1: -T_mean * diff_phi
+        J[1, offset + PHI] += k * (-sign * t_mean)
+        J[1, offset + EPS] += k * (-0.5 * terms[node, T_DT] * diff_p)
+        # row 2: -diff_u + v_mean diff_phi
+        J[2, offset + U] += k * (-sign)
+        J[2, offset + V] += k * (0.5 * diff_p)
+        J[2, offset + PHI] += k * (sign * mean_v)
+        # row 3: -diff_v - u_mean diff_phi
+        J[3, offset + V] += k * (-sign)
+        J[3, offset + U] += k * (-0.5 * diff_p)
+        J[3, offset + PHI] += k * (-sign * mean_u)
+
+
+@compiled
+def cable_band_into(Y: Array, Y_old: Array, terms: Array, mass: float, ds: float, dt: float, theta: float,
+                    ab: Array, diagonal_row: int) -> None:
+    """The anchor and box rows of the Jacobian into banded storage ``ab[diagonal_row + i - j, j] = J[i, j]``.
+
+    Rows are anchor-first (``u_0 = v_0 = 0``, then 4 rows per box); the top rows are the caller's
+    (they depend on what the top follows). ``ab`` is not cleared here.
+    """
+    ab[diagonal_row, 0] = 1.0  # anchor: u_0 = 0
+    ab[diagonal_row, 1] = 1.0  # anchor: v_0 = 0
+    block = np.empty((4, 8))
+    for j in range(Y.shape[0] - 1):
+        box_block(j, Y, Y_old, terms, mass, ds, dt, theta, block)
+        for r in range(4):
+            i = 2 + 4 * j + r
+            for q in range(8):
+                col = 4 * j + q
+                ab[diagonal_row + i - col, col] += block[r, q]
+
+
+@compiled
+def top_rows(Y: Array, velocity_x: float, velocity_z: float) -> tuple[float, float]:
+    """Top boundary rows: cable velocity minus the prescribed ground velocity in the top node's axes."""
+    top = Y.shape[0] - 1
+    c, s = math.cos(Y[top, PHI]), math.sin(Y[top, PHI])
+    return (Y[top, U] - (velocity_x * c + velocity_z * s), Y[top, V] - (-velocity_x * s + velocity_z * c))
+
+
+@compiled
+def top_band_into(Y: Array, velocity_x: float, velocity_z: float, ab: Array, diagonal_row: int) -> None:
+    """d(top rows)/d(top node): the rows ``n-2`` (u) and ``n-1`` (v) of :func:`top_rows` into banded storage."""
+    n = 4 * Y.shape[0]
+    c, s = math.cos(Y[-1, PHI]), math.sin(Y[-1, PHI])
+    ab[diagonal_row + 2, n - 4] += 1.0  # d(row u)/du
+    ab[diagonal_row, n - 2] += -(-velocity_x * s + velocity_z * c)  # d(row u)/dphi = -V_n
+    ab[diagonal_row + 2, n - 3] += 1.0  # d(row v)/dv
+    ab[diagonal_row + 1, n - 2] += velocity_x * c + velocity_z * s  # d(row v)/dphi = +V_t
 
 
 # --------------------------------------------------------------------------------------------
-# The discrete system: residual and banded Jacobian
+# The discrete system of one step, for tests and the statics: residual and banded Jacobian
 # --------------------------------------------------------------------------------------------
 
 
@@ -346,20 +528,28 @@ class OldLevel:
 
     @classmethod
     def build(cls, Y: Array, env: Environment, props: CableProperties, theta: float) -> OldLevel:
-        terms = _node_terms(Y, env, props)
-        a, b = slice(0, -1), slice(1, None)
-        space = _k_mean_times(Y[a], Y[b], terms, terms, a, b) / props.ds
-        source = np.zeros_like(space)
-        source[:, 0] = 0.5 * (terms.F1[a] + terms.F1[b])
-        source[:, 1] = 0.5 * (terms.F2[a] + terms.F2[b])
-        return cls(Y=Y.copy(), space_and_source=(1.0 - theta) * (space + source))
+        Y = np.ascontiguousarray(Y, dtype=float)
+        terms = _terms(Y, env, props)
+        rows = np.empty((Y.shape[0] - 1, 4))
+        old_level_rows(Y, terms, props.ds, theta, rows, np.empty(4 * (Y.shape[0] - 1)))
+        return cls(Y=Y.copy(), space_and_source=rows)
+
+
+def _terms(Y: Array, env: Environment, props: CableProperties) -> Array:
+    terms = np.empty((Y.shape[0], NODE_TERMS))
+    node_terms_into(
+        np.ascontiguousarray(Y, dtype=float),
+        *(np.ascontiguousarray(np.broadcast_to(a, Y.shape[:1]), dtype=float) for a in (env.density, env.wind_x,
+                                                                                         env.wind_z)),
+        props.constants(), terms,
+    )
+    return terms
 
 
 def top_velocity_rows(Y_top: Array, velocity: Array) -> Array:
     """Top boundary rows: cable velocity minus the prescribed ground velocity in the node's axes."""
-    c, s = math.cos(Y_top[PHI]), math.sin(Y_top[PHI])
-    vx, vz = velocity
-    return np.array([Y_top[U] - (vx * c + vz * s), Y_top[V] - (-vx * s + vz * c)])
+    return np.array(top_rows(np.ascontiguousarray(Y_top, dtype=float).reshape(1, 4), float(velocity[0]),
+                             float(velocity[1])))
 
 
 def residual(
@@ -372,100 +562,14 @@ def residual(
     top_velocity: Array,
 ) -> Array:
     """The 4N equations of one step (anchor rows, box rows, top rows), for the new level ``Y``."""
-    return residual_and_terms(Y, old, env, props, dt, theta, top_velocity)[0]
-
-
-def residual_and_terms(
-    Y: Array,
-    old: OldLevel,
-    env: Environment,
-    props: CableProperties,
-    dt: float,
-    theta: float,
-    top_velocity: Array,
-) -> tuple[Array, _NodeTerms]:
-    """:func:`residual`, and the node terms it computed (the Jacobian at the same ``Y`` reuses them)."""
-    terms = _node_terms(Y, env, props)
-    a, b = slice(0, -1), slice(1, None)
-    Y_theta = theta * Y + (1.0 - theta) * old.Y
-    delta = Y - old.Y
-    m = props.mass_per_length
-    boxes = (_m_times(Y_theta[a], delta[a], m) + _m_times(Y_theta[b], delta[b], m)) / (2.0 * dt)
-    boxes += theta * _k_mean_times(Y[a], Y[b], terms, terms, a, b) / props.ds
-    boxes[:, 0] += 0.5 * theta * (terms.F1[a] + terms.F1[b])
-    boxes[:, 1] += 0.5 * theta * (terms.F2[a] + terms.F2[b])
-    boxes += old.space_and_source
-    return np.concatenate((Y[0, :2], boxes.ravel(), top_velocity_rows(Y[-1], top_velocity))), terms
-
-
-def box_jacobian(
-    Y: Array,
-    old: OldLevel,
-    env: Environment,
-    props: CableProperties,
-    dt: float,
-    theta: float,
-    terms: _NodeTerms | None = None,
-) -> Array:
-    """d(box equations)/d(Y_a, Y_b) at the new level: shape (N-1, 4, 8), analytic.
-
-    ``terms``: the node terms at ``Y`` (from :func:`residual_and_terms`), computed if not given.
-    """
-    if terms is None:
-        terms = _node_terms(Y, env, props)
-    n_boxes = props.nodes - 1
-    m = props.mass_per_length
-    a, b = slice(0, -1), slice(1, None)
-    Y_theta = theta * Y + (1.0 - theta) * old.Y
-    delta = Y - old.Y
-    J = np.zeros((n_boxes, 4, 8))
-    inv2dt = 1.0 / (2.0 * dt)
-    for offset, side in ((0, a), (4, b)):
-        Yt, d = Y_theta[side], delta[side]
-        # time term: M(Y^theta) + theta * dM/dY . delta
-        J[:, 0, offset + U] += m * inv2dt
-        J[:, 0, offset + PHI] += -m * Yt[:, V] * inv2dt
-        J[:, 0, offset + V] += -theta * m * d[:, PHI] * inv2dt
-        J[:, 1, offset + V] += m * inv2dt
-        J[:, 1, offset + PHI] += m * Yt[:, U] * inv2dt
-        J[:, 1, offset + U] += theta * m * d[:, PHI] * inv2dt
-        J[:, 2, offset + EPS] += inv2dt
-        J[:, 3, offset + PHI] += (1.0 + Yt[:, EPS]) * inv2dt
-        J[:, 3, offset + EPS] += theta * d[:, PHI] * inv2dt
-        # source term: theta/2 dF/dY
-        J[:, 0, offset : offset + 4] += 0.5 * theta * terms.dF1[side]
-        J[:, 1, offset : offset + 4] += 0.5 * theta * terms.dF2[side]
-    # space term: theta/ds * d/dY [ K_mean (Y_b - Y_a) ]
-    k = theta / props.ds
-    diff = Y[b] - Y[a]
-    mean = 0.5 * (Y[a] + Y[b])
-    t_mean = 0.5 * (terms.T[a] + terms.T[b])
-    dn_mean = 0.5 * (terms.dN[a] + terms.dN[b])
-    for offset, side, sign in ((0, a, -1.0), (4, b, 1.0)):
-        # row 0: -dN_mean * diff_eps
-        J[:, 0, offset + EPS] += k * (-sign * dn_mean - 0.5 * terms.d2N[side] * diff[:, EPS])
-        # row 1: -T_mean * diff_phi
-        J[:, 1, offset + PHI] += k * (-sign * t_mean)
-        J[:, 1, offset + EPS] += k * (-0.5 * terms.dT[side] * diff[:, PHI])
-        # row 2: -diff_u + v_mean diff_phi
-        J[:, 2, offset + U] += k * (-sign)
-        J[:, 2, offset + V] += k * (0.5 * diff[:, PHI])
-        J[:, 2, offset + PHI] += k * (sign * mean[:, V])
-        # row 3: -diff_v - u_mean diff_phi
-        J[:, 3, offset + V] += k * (-sign)
-        J[:, 3, offset + U] += k * (-0.5 * diff[:, PHI])
-        J[:, 3, offset + PHI] += k * (-sign * mean[:, U])
-    return J
-
-
-def _band_indices(nodes: int) -> tuple[Array, Array]:
-    """Row and column indices in LAPACK banded storage of every box-Jacobian entry."""
-    p = np.arange(4)[None, :, None]
-    q = np.arange(8)[None, None, :]
-    boxes = np.arange(nodes - 1)[:, None, None]
-    rows = np.broadcast_to(BANDS[1] + 2 + p - q, (nodes - 1, 4, 8))
-    cols = np.broadcast_to(4 * boxes + q, (nodes - 1, 4, 8))
-    return rows, cols
+    Y = np.ascontiguousarray(Y, dtype=float)
+    n = 4 * props.nodes
+    R = np.empty(n)
+    R[0], R[1] = Y[0, U], Y[0, V]
+    box_rows_into(Y, old.Y, _terms(Y, env, props), old.space_and_source, props.mass_per_length, props.ds, dt,
+                  theta, R, 2)
+    R[n - 2], R[n - 1] = top_rows(Y, float(top_velocity[0]), float(top_velocity[1]))
+    return R
 
 
 def banded_jacobian(
@@ -476,41 +580,44 @@ def banded_jacobian(
     dt: float,
     theta: float,
     top_velocity: Array,
-    terms: _NodeTerms | None = None,
 ) -> Array:
     """The full 4N x 4N Jacobian in LAPACK banded storage (11 x 4N), ``ab[5 + i - j, j] = J[i, j]``."""
-    n = 4 * props.nodes
-    ab = np.zeros((BANDS[0] + BANDS[1] + 1, n))
-    rows, cols = _band_indices(props.nodes)
-    ab[rows, cols] = box_jacobian(Y, old, env, props, dt, theta, terms)
-    mid = BANDS[1]
-    ab[mid, 0] = 1.0  # anchor: u_0 = 0
-    ab[mid, 1] = 1.0  # anchor: v_0 = 0
-    # top rows i = n-2 (u), n-1 (v); columns of the top node's u, v, phi are n-4, n-3, n-2
-    c, s = math.cos(Y[-1, PHI]), math.sin(Y[-1, PHI])
-    vx, vz = top_velocity
-    ab[mid + 2, n - 4] = 1.0  # d(row u)/du
-    ab[mid, n - 2] = -(-vx * s + vz * c)  # d(row u)/dphi = -V_n
-    ab[mid + 2, n - 3] = 1.0  # d(row v)/dv
-    ab[mid + 1, n - 2] = vx * c + vz * s  # d(row v)/dphi = +V_t
+    Y = np.ascontiguousarray(Y, dtype=float)
+    ab = np.zeros((BANDS[0] + BANDS[1] + 1, 4 * props.nodes))
+    cable_band_into(Y, old.Y, _terms(Y, env, props), props.mass_per_length, props.ds, dt, theta, ab, BANDS[1])
+    top_band_into(Y, float(top_velocity[0]), float(top_velocity[1]), ab, BANDS[1])
     return ab
 
 
-def dense_from_banded(ab: Array) -> Array:
+def dense_from_banded(ab: Array, bands: tuple[int, int] = BANDS) -> Array:
     """Expand banded storage to a dense matrix (for tests and diagnostics only)."""
     n = ab.shape[1]
     dense = np.zeros((n, n))
-    lower, upper = BANDS
+    lower, upper = bands
     for j in range(n):
         for i in range(max(0, j - upper), min(n, j + lower + 1)):
             dense[i, j] = ab[upper + i - j, j]
     return dense
 
 
+@compiled
+def residual_scale_into(mass: float, dt: float, out: Array) -> None:
+    """Row weights that turn the residual into the units of the scaled update (anchor, boxes, top)."""
+    boxes = (out.size - 4) // 4
+    out[0] = out[1] = 1.0
+    for j in range(boxes):
+        out[2 + 4 * j] = dt / mass
+        out[3 + 4 * j] = dt / mass
+        out[4 + 4 * j] = dt / STRAIN_SCALE
+        out[5 + 4 * j] = dt
+    out[2 + 4 * boxes] = out[3 + 4 * boxes] = 1.0
+
+
 def residual_scale(props: CableProperties, dt: float) -> Array:
     """Row weights that turn the residual into the same units as the scaled update."""
-    box = np.array([dt / props.mass_per_length, dt / props.mass_per_length, dt / _STATE_SCALE[EPS], dt])
-    return np.concatenate(([1.0, 1.0], np.tile(box, props.nodes - 1), [1.0, 1.0]))
+    out = np.empty(4 * props.nodes)
+    residual_scale_into(props.mass_per_length, dt, out)
+    return out
 
 
 def end_forces(Y: Array, props: CableProperties) -> tuple[Array, Array]:
@@ -522,40 +629,9 @@ def end_forces(Y: Array, props: CableProperties) -> tuple[Array, Array]:
     return top, anchor
 
 
-def extrapolate(current: Array, history: list[tuple[Array, float]], dt: float) -> Array:
-    """Newton's first guess for the next level: the polynomial through the last levels, at ``dt`` ahead.
-
-    ``history`` holds up to two earlier states, each with the step that led from it to its
-    successor (oldest first). Quadratic through three levels when there are three, linear with two,
-    the current state otherwise. A quadratic guess errs by O(dt^3), which saves a Newton iteration
-    per step against the linear one on smooth motion.
-    """
-    if not history:
-        return current.copy()
-    y1, h1 = history[-1]  # y1 -> current took h1
-    if len(history) < 2:
-        return current + (dt / h1) * (current - y1)
-    y0, h0 = history[-2]  # y0 -> y1 took h0
-    # Lagrange interpolation through (t=-h1-h0, y0), (-h1, y1), (0, current), evaluated at t = dt
-    t0, t1 = -h1 - h0, -h1
-    l0 = (dt - t1) * dt / ((t0 - t1) * t0)
-    l1 = (dt - t0) * dt / ((t1 - t0) * t1)
-    l2 = (dt - t0) * (dt - t1) / (t0 * t1)
-    return l0 * y0 + l1 * y1 + l2 * current
-
-
 # --------------------------------------------------------------------------------------------
 # The tether: state, step, subdivision
 # --------------------------------------------------------------------------------------------
-
-
-@dataclass
-class StepStats:
-    """Solver statistics accumulated over a run."""
-
-    steps: int = 0
-    newton_iterations: int = 0
-    subdivisions: int = 0
 
 
 class Tether:
@@ -565,30 +641,34 @@ class Tether:
     prescribed; because node positions are integrated, not solved for, the integrated top slowly
     drifts from that point, so when the point's position is also given the top velocity is
     corrected by ``gap / sim.position_correction_time`` (the gap of the previous level). The gap
-    is measured and kept in :attr:`top_gap`.
+    is measured and kept in :attr:`top_gap`. ``wind``: a :class:`~tether_sim.wind.WindModel`
+    (default: calm air). The step is :func:`tether_sim.step.implicit_step`, compiled.
     """
 
     def __init__(
         self,
         Y0: Array,
         params: Params,
-        wind: WindFunction | None = None,
+        wind: WindModel | None = None,
         time: float = 0.0,
         props: CableProperties | None = None,
     ) -> None:
+        from .step import StepSolver
+
         self.props = props if props is not None else CableProperties.from_params(params)
         if Y0.shape != (self.props.nodes, 4):
             raise ValueError(f"state shape {Y0.shape}: expected ({self.props.nodes}, 4)")
         if not np.all(np.isfinite(Y0)):
             raise ValueError("initial tether state contains non-finite values")
         self.sim = params.sim
-        self.wind = wind
+        self.wind = wind if wind is not None else SteadyWind(0.0, 0.0)
         self.Y = np.array(Y0, dtype=float)
         self.time = float(time)
-        self._history: list[tuple[Array, float]] = []  # (state, step that led to it), newest last
-        self.stats = StepStats()
         self.top_gap = np.zeros(2)
-        self._scale_update = np.tile(1.0 / _STATE_SCALE, self.props.nodes)
+        self._solver = StepSolver(self.props, self.sim.theta, self.sim.newton_tolerance,
+                                  self.sim.newton_max_iterations)
+        self.stats = self._solver.stats
+        self._velocity = np.zeros(2)
 
     # -- observation ---------------------------------------------------------------------
     def positions(self) -> tuple[Array, Array]:
@@ -607,10 +687,6 @@ class Tether:
         """Force (N, ground frame) the tether exerts on the anchor/winch: +T t_anchor."""
         return end_forces(self.Y, self.props)[1]
 
-    def environment(self, Y: Array, t: float) -> Environment:
-        x, z = node_positions(Y, self.props)
-        return sample_environment(x, z, t, self.wind, self.props.atmosphere)
-
     def set_top_velocity(self, velocity: Array) -> None:
         """Give the top node a ground-frame velocity now (start a prescribed motion without a jump)."""
         self.Y[-1, :2] = 0.0
@@ -627,70 +703,30 @@ class Tether:
 
         ``top_velocity(t)`` is the ground-frame velocity (m/s) of the point the top follows;
         ``top_target(t)`` (optional) its position (m, ground frame) for the drift correction.
-        Raises :class:`CableSolverError` if the step fails after ``sim.max_subdivisions`` halvings.
+        Raises :class:`CableSolverError` if the step fails after ``sim.max_subdivisions`` halvings;
+        the state is then unchanged.
         """
+        from .step import StepFailureError, advance_subdivided
+
         t_new = self.time + dt
         correction = np.zeros(2)
         if top_target is not None:
             x, z = self.positions()
             self.top_gap = np.asarray(top_target(self.time), float) - np.array([x[-1], z[-1]])
             correction = self.top_gap / self.sim.position_correction_time
-        self._advance(self.time, t_new, top_velocity, correction, depth=0)
+        kernel = self.wind.kernel()
+        saved = (self.Y.copy(), self.time, self._solver.history)
+
+        def leaf(t_old: float, t_end: float) -> None:
+            self._velocity[:] = np.asarray(top_velocity(t_end), float) + correction
+            new = self._solver.solve(self.Y.ravel(), t_old, t_end, self._velocity, kernel)
+            self.Y = new.reshape(-1, 4).copy()
+            self.time = t_end
+
+        try:
+            advance_subdivided(leaf, self.time, t_new, self.sim.max_subdivisions, self.stats)
+        except StepFailureError as failure:
+            self.Y, self.time, self._solver.history = saved
+            node = min(failure.index // 4, self.props.nodes - 1)
+            raise CableSolverError("box-scheme Newton iteration did not converge", failure.time_s, node) from None
         self.stats.steps += 1
-
-    def _advance(
-        self,
-        t_old: float,
-        t_new: float,
-        top_velocity: Callable[[float], Array],
-        correction: Array,
-        depth: int,
-    ) -> None:
-        dt = t_new - t_old
-        velocity = np.asarray(top_velocity(t_new), float) + correction
-        try:
-            Y_new = self._newton(dt, t_new, velocity)
-        except CableSolverError:
-            if depth >= self.sim.max_subdivisions:
-                raise
-            self.stats.subdivisions += 1
-            t_mid = 0.5 * (t_old + t_new)
-            self._advance(t_old, t_mid, top_velocity, correction, depth + 1)
-            self._advance(t_mid, t_new, top_velocity, correction, depth + 1)
-            return
-        self._history = [*self._history[-1:], (self.Y, dt)]
-        self.Y = Y_new
-        self.time = t_new
-
-    def _predict(self, dt: float) -> Array:
-        return extrapolate(self.Y, self._history, dt)
-
-    def _newton(self, dt: float, t_new: float, velocity: Array) -> Array:
-        props, theta = self.props, self.sim.theta
-        old = OldLevel.build(self.Y, self.environment(self.Y, self.time), props, theta)
-
-        def evaluate(z: Array) -> tuple[Array, tuple[Environment, _NodeTerms]]:
-            Y = z.reshape(-1, 4)
-            env = self.environment(Y, t_new)
-            R, terms = residual_and_terms(Y, old, env, props, dt, theta, velocity)
-            return R, (env, terms)
-
-        def jacobian(z: Array, context: tuple[Environment, _NodeTerms]) -> Array:
-            env, terms = context
-            return banded_jacobian(z.reshape(-1, 4), old, env, props, dt, theta, velocity, terms)
-
-        try:
-            z, iterations = newton_solve(
-                evaluate,
-                jacobian,
-                self._predict(dt).ravel(),
-                residual_scale(props, dt),
-                self._scale_update,
-                BANDS,
-                NewtonSettings(self.sim.newton_tolerance, self.sim.newton_max_iterations),
-            )
-        except NewtonConvergenceError as failure:
-            node = min(failure.index // 4, props.nodes - 1)
-            raise CableSolverError("box-scheme Newton iteration did not converge", t_new, node) from None
-        self.stats.newton_iterations += iterations
-        return z.reshape(-1, 4)

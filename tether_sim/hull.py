@@ -33,6 +33,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import brentq
 
+from .jit import compiled
 from .params import AeroParams, HullParams, ParameterError, Params
 
 __all__ = [
@@ -53,6 +54,12 @@ __all__ = [
 ]
 
 _DEG = 180.0 / math.pi
+
+# Indices of HullModel.constants(), the hull as compiled code sees it.
+(H_GRAVITY, H_WEIGHT, H_BUOYANCY, H_MASS_X, H_MASS_Z, H_INERTIA, H_AREA, H_LENGTH, H_NOSE_X, H_NOSE_Z, H_CG_X,
+ H_CG_Z, H_CB_X, H_CB_Z, H_CT_X, H_CT_Z, H_CN0, H_CN1, H_CA0, H_CA1, H_CA2, H_CM0, H_CM1, H_ALPHA_MIN,
+ H_ALPHA_MAX) = range(25)
+HULL_CONSTANTS = 25
 
 # ---------------------------------------------------------------------------------------------
 # The model's numbers
@@ -130,6 +137,18 @@ class HullModel:
         """Build from the whole parameter tree."""
         return cls.from_sections(params.hull, params.aero, params.environment.gravity)
 
+    def constants(self) -> NDArray[np.float64]:
+        """The model as one float array for compiled code (indices ``H_*`` of this module), built once."""
+        cached = self.__dict__.get("_constants")
+        if cached is None:
+            cached = np.array([
+                self.gravity, self.weight, self.buoyancy, self.mass_x, self.mass_z, self.inertia, self.area,
+                self.length, *self.r_nose, *self.r_cg, *self.r_cb, *self.r_ct, *self.cn, *self.ca, *self.cm,
+                self.alpha_min, self.alpha_max,
+            ], dtype=float)
+            object.__setattr__(self, "_constants", cached)
+        return cached
+
     @property
     def net_lift(self) -> float:
         """(B - W) g in newtons: the static lift of the hull alone (the zero-wind top tension)."""
@@ -155,7 +174,8 @@ def mass_centre(hull: HullParams) -> tuple[float, float]:
 # ---------------------------------------------------------------------------------------------
 
 
-def _rotate(c: Any, s: Any, a: Any, b: Any, inverse: bool) -> tuple[Any, Any]:
+@compiled
+def rotate(c: float, s: float, a: float, b: float, inverse: bool) -> tuple[float, float]:
     """The one definition of the body <-> ground rotation, from cos/sin of the pitch.
 
     Body unit vectors in ground components: x_b = (-c, s), z_b = (-s, -c). So a body vector
@@ -167,6 +187,13 @@ def _rotate(c: Any, s: Any, a: Any, b: Any, inverse: bool) -> tuple[Any, Any]:
     return -c * a - s * b, s * a - c * b
 
 
+@compiled
+def _rotate_points(theta: NDArray[np.float64], a: NDArray[np.float64], b: NDArray[np.float64], inverse: bool,
+                   out_a: NDArray[np.float64], out_b: NDArray[np.float64]) -> None:
+    for j in range(theta.size):
+        out_a[j], out_b[j] = rotate(math.cos(theta[j]), math.sin(theta[j]), a[j], b[j], inverse)
+
+
 def body_to_ground(theta: ArrayLike, a: ArrayLike, b: ArrayLike, *, inverse: bool = False) -> tuple[Any, Any]:
     """Rotate a vector between hull body axes and the ground frame.
 
@@ -175,8 +202,11 @@ def body_to_ground(theta: ArrayLike, a: ArrayLike, b: ArrayLike, *, inverse: boo
     ``(x, z)``. ``theta`` is the pitch in rad (nose-up positive); arrays broadcast. Units are
     whatever the vector carries.
     """
-    theta = np.asarray(theta, dtype=float)
-    return _rotate(np.cos(theta), np.sin(theta), np.asarray(a, dtype=float), np.asarray(b, dtype=float), inverse)
+    th, aa, bb = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (theta, a, b)))
+    flat = [np.ascontiguousarray(v).ravel() for v in (th, aa, bb)]
+    out_a, out_b = np.empty(flat[0].size), np.empty(flat[0].size)
+    _rotate_points(*flat, bool(inverse), out_a, out_b)
+    return out_a.reshape(th.shape), out_b.reshape(th.shape)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -184,8 +214,18 @@ def body_to_ground(theta: ArrayLike, a: ArrayLike, b: ArrayLike, *, inverse: boo
 # ---------------------------------------------------------------------------------------------
 
 
-def _clip_scalar(x: float, lo: float, hi: float) -> float:
-    return lo if x < lo else hi if x > hi else x
+@compiled
+def coefficients_at(h: NDArray[np.float64], alpha_deg: float) -> tuple[float, float, float]:
+    """``(C_N, C_A, C_M0)`` at ``alpha_deg`` (deg), held at the ends of the trusted range (Eqs. 13-15)."""
+    a = min(max(alpha_deg, h[H_ALPHA_MIN]), h[H_ALPHA_MAX])
+    return h[H_CN0] + h[H_CN1] * a, h[H_CA0] + (h[H_CA1] + h[H_CA2] * a) * a, h[H_CM0] + h[H_CM1] * a
+
+
+@compiled
+def _coefficients_points(h: NDArray[np.float64], alpha: NDArray[np.float64], cn: NDArray[np.float64],
+                         ca: NDArray[np.float64], cm: NDArray[np.float64]) -> None:
+    for j in range(alpha.size):
+        cn[j], ca[j], cm[j] = coefficients_at(h, alpha[j])
 
 
 def aero_coefficients(alpha_deg: ArrayLike, model: HullModel) -> tuple[Any, Any, Any]:
@@ -196,15 +236,11 @@ def aero_coefficients(alpha_deg: ArrayLike, model: HullModel) -> tuple[Any, Any,
     ``q0 S C``. Outside ``[alpha_min, alpha_max]`` the end values are held: the fits come from
     small-angle tests and ``C_A`` would otherwise turn into thrust beyond about +19 / -21 deg.
     """
-    a = np.clip(np.asarray(alpha_deg, dtype=float), model.alpha_min, model.alpha_max)
-    return _poly(model, a)
-
-
-def _poly(model: HullModel, a: Any) -> tuple[Any, Any, Any]:
-    cn0, cn1 = model.cn
-    ca0, ca1, ca2 = model.ca
-    cm0, cm1 = model.cm
-    return cn0 + cn1 * a, ca0 + (ca1 + ca2 * a) * a, cm0 + cm1 * a
+    alpha = np.asarray(alpha_deg, dtype=float)
+    flat = np.ascontiguousarray(alpha).ravel()
+    out = [np.empty(flat.size) for _ in range(3)]
+    _coefficients_points(model.constants(), flat, *out)
+    return tuple(c.reshape(alpha.shape) for c in out)
 
 
 def air_data(state: ArrayLike, wind: ArrayLike) -> tuple[Any, Any, Any, Any]:
@@ -225,61 +261,63 @@ def air_data(state: ArrayLike, wind: ArrayLike) -> tuple[Any, Any, Any, Any]:
 
 
 # ---------------------------------------------------------------------------------------------
-# Equations of motion
+# Equations of motion (compiled; the coupled step calls them at every Newton iterate)
 # ---------------------------------------------------------------------------------------------
 
 
-class _Scalar:
-    """Math namespace for the fast scalar path (plain floats: ~10x cheaper than numpy scalars)."""
-
-    cos = staticmethod(math.cos)
-    sin = staticmethod(math.sin)
-    atan2 = staticmethod(math.atan2)
-    clip = staticmethod(_clip_scalar)
-
-
-class _Array:
-    """Math namespace for the broadcast array path."""
-
-    cos = staticmethod(np.cos)
-    sin = staticmethod(np.sin)
-    atan2 = staticmethod(np.arctan2)
-    clip = staticmethod(np.clip)
-
-
-def _loads(
-    m: HullModel, th: Any, u: Any, w: Any, wx: Any, wz: Any, rho: Any, xp: type
-) -> tuple[Any, Any, Any, Any, Any, Any, Any]:
+@compiled
+def loads_at(h: NDArray[np.float64], th: float, u: float, w: float, wx: float, wz: float, rho: float) -> tuple[
+        float, float, float, float, float, float, float]:
     """Body-axis force ``(X, Z)`` (N) and moment ``M`` about the CM (N m) of aero, weight, buoyancy.
 
     Returns ``(c, s, A, N, X, Z, M)``: ``c, s`` the cos/sin of the pitch (reused by the caller),
     ``A, N`` the aerodynamic axial and normal forces alone.
     Moments use ``(r x F)_y = r_z F_x - r_x F_z`` (positive nose-up) with ``r`` from the CM.
     """
-    c, s = xp.cos(th), xp.sin(th)
-    wu, ww = _rotate(c, s, wx, wz, True)  # the wind in body axes
+    c, s = math.cos(th), math.sin(th)
+    wu, ww = rotate(c, s, wx, wz, True)  # the wind in body axes
     ur, wr = u - wu, w - ww  # hull velocity relative to the air (Eq. 19-20)
-    a_deg = xp.clip(xp.atan2(wr, ur) * _DEG, m.alpha_min, m.alpha_max)
-    cn, ca, cm = _poly(m, a_deg)
-    qs = 0.5 * rho * (ur * ur + wr * wr) * m.area  # q0 S
-    aa, nn, m0 = ca * qs, cn * qs, cm * qs * m.length  # A, N at the nose; M0 about the nose
-    wg, bg = m.weight * m.gravity, m.buoyancy * m.gravity
+    cn, ca, cm = coefficients_at(h, math.atan2(wr, ur) * _DEG)
+    qs = 0.5 * rho * (ur * ur + wr * wr) * h[H_AREA]  # q0 S
+    aa, nn, m0 = ca * qs, cn * qs, cm * qs * h[H_LENGTH]  # A, N at the nose; M0 about the nose
+    wg, bg = h[H_WEIGHT] * h[H_GRAVITY], h[H_BUOYANCY] * h[H_GRAVITY]
     # gravity (0, -W g) and buoyancy (0, +B g) in ground axes, in body axes:
     gx, gz = -wg * s, wg * c
     bx, bz = bg * s, -bg * c
-    (nx, nz), (gxr, gzr), (bxr, bzr) = m.r_nose, m.r_cg, m.r_cb
     fx = aa + gx + bx
     fz = nn + gz + bz
-    mom = m0 + (nz * aa - nx * nn) + (gzr * gx - gxr * gz) + (bzr * bx - bxr * bz)
+    mom = (m0 + (h[H_NOSE_Z] * aa - h[H_NOSE_X] * nn) + (h[H_CG_Z] * gx - h[H_CG_X] * gz)
+           + (h[H_CB_Z] * bx - h[H_CB_X] * bz))
     return c, s, aa, nn, fx, fz, mom
 
 
-def _is_scalar(*arrays: Any) -> bool:
-    return all(np.ndim(a) == (1 if i < 3 else 0) for i, a in enumerate(arrays))
+@compiled
+def derivative_into(h: NDArray[np.float64], X: NDArray[np.float64], wx: float, wz: float, rho: float,
+                    fxg: float, fzg: float, out: NDArray[np.float64]) -> None:
+    """Time derivative of the 6 hull states into ``out``: :func:`hull_derivative` for one state."""
+    th, u, w, q = X[2], X[3], X[4], X[5]
+    c, s, _, _, fx, fz, mom = loads_at(h, th, u, w, wx, wz, rho)
+    tx, tz = rotate(c, s, fxg, fzg, True)  # tether force in body axes
+    rtx, rtz = h[H_CT_X], h[H_CT_Z]
+    fx = fx + tx
+    fz = fz + tz
+    mom = mom + rtz * tx - rtx * tz
+    mx, mz = h[H_MASS_X], h[H_MASS_Z]
+    # Kirchhoff's equations in body axes (rotating frame): d(P)/dt + omega x P = F,
+    # dH/dt + v x P = M, with P = (m_x u, m_z w), H = I q. For m_x = m_z they reduce to Newton's.
+    out[3] = (fx - mz * q * w) / mx
+    out[4] = (fz + mx * q * u) / mz
+    out[5] = (mom - (mx - mz) * u * w) / h[H_INERTIA]
+    out[0], out[1] = rotate(c, s, u, w, False)  # the mass centre's velocity in the ground frame
+    out[2] = q
 
 
-def _floats(v: Any) -> list[float]:
-    return v.tolist() if isinstance(v, np.ndarray) else [float(x) for x in v]
+@compiled
+def _derivative_batch(h: NDArray[np.float64], states: NDArray[np.float64], inputs: NDArray[np.float64],
+                      out: NDArray[np.float64]) -> None:
+    for j in range(states.shape[1]):
+        derivative_into(h, states[:, j], inputs[0, j], inputs[1, j], inputs[2, j], inputs[3, j], inputs[4, j],
+                        out[:, j])
 
 
 def hull_derivative(
@@ -295,40 +333,16 @@ def hull_derivative(
 
     Returns ``(dX/dt, dZ/dt, dtheta/dt, du/dt, dw/dt, dq/dt)``. Shapes: the vectors on axis 0,
     with any trailing batch shape broadcasting (e.g. ``state`` (6, n), ``rho`` (n,)).
-    Plain-float inputs take a scalar fast path (a few microseconds a call).
     """
-    if _is_scalar(state, wind, tether_force, rho):
-        _, _, th, u, w, q = _floats(state)
-        wx, wz = _floats(wind)
-        fxg, fzg = _floats(tether_force)
-        return np.array(_derivative(model, th, u, w, q, wx, wz, float(rho), fxg, fzg, _Scalar))
     state = np.asarray(state, dtype=float)
     wind = np.asarray(wind, dtype=float)
     force = np.asarray(tether_force, dtype=float)
-    out = _derivative(
-        model, state[2], state[3], state[4], state[5], wind[0], wind[1], np.asarray(rho, float), force[0], force[1],
-        _Array,
-    )
-    return np.stack(np.broadcast_arrays(*out))
-
-
-def _derivative(
-    m: HullModel, th: Any, u: Any, w: Any, q: Any, wx: Any, wz: Any, rho: Any, fxg: Any, fzg: Any, xp: type
-) -> tuple[Any, ...]:
-    c, s, _, _, fx, fz, mom = _loads(m, th, u, w, wx, wz, rho, xp)
-    tx, tz = _rotate(c, s, fxg, fzg, True)  # tether force in body axes
-    rtx, rtz = m.r_ct
-    fx = fx + tx
-    fz = fz + tz
-    mom = mom + rtz * tx - rtx * tz
-    mx, mz = m.mass_x, m.mass_z
-    # Kirchhoff's equations in body axes (rotating frame): d(P)/dt + omega x P = F,
-    # dH/dt + v x P = M, with P = (m_x u, m_z w), H = I q. For m_x = m_z they reduce to Newton's.
-    du = (fx - mz * q * w) / mx
-    dw = (fz + mx * q * u) / mz
-    dq = (mom - (mx - mz) * u * w) / m.inertia
-    dxg, dzg = _rotate(c, s, u, w, False)  # the mass centre's velocity in the ground frame
-    return dxg, dzg, q, du, dw, dq
+    batch = np.broadcast_shapes(state.shape[1:], wind.shape[1:], np.shape(rho), force.shape[1:])
+    states = np.ascontiguousarray(np.broadcast_to(state, (6, *batch)).reshape(6, -1))
+    inputs = np.stack([np.broadcast_to(v, batch).ravel() for v in (wind[0], wind[1], rho, force[0], force[1])])
+    out = np.empty_like(states)
+    _derivative_batch(model.constants(), states, np.ascontiguousarray(inputs), out)
+    return out.reshape((6, *batch))
 
 
 class HullJacobian(NamedTuple):
@@ -337,6 +351,78 @@ class HullJacobian(NamedTuple):
     state: NDArray[np.float64]  #: (6, 6), w.r.t. (X, Z, theta, u, w, q)
     force: NDArray[np.float64]  #: (6, 2), w.r.t. the tether force (F_X, F_Z) on the hull, ground
     wind: NDArray[np.float64]  #: (6, 2), w.r.t. the wind (W_X, W_Z) at the hull, ground
+
+
+@compiled
+def jacobian_into(h: NDArray[np.float64], X: NDArray[np.float64], wx: float, wz: float, rho: float, fxg: float,
+                  fzg: float, js: NDArray[np.float64], jf: NDArray[np.float64], jw: NDArray[np.float64]) -> None:
+    """Analytic Jacobian of :func:`derivative_into` into ``js`` (6, 6), ``jf`` (6, 2), ``jw`` (6, 2)."""
+    th, u, w, q = X[2], X[3], X[4], X[5]
+    c, s = math.cos(th), math.sin(th)
+    wu, ww = rotate(c, s, wx, wz, True)
+    ur, wr = u - wu, w - ww
+    a_raw = math.atan2(wr, ur) * _DEG
+    inside = 1.0 if h[H_ALPHA_MIN] < a_raw < h[H_ALPHA_MAX] else 0.0
+    cn, ca, cmo = coefficients_at(h, a_raw)
+    a_deg = min(max(a_raw, h[H_ALPHA_MIN]), h[H_ALPHA_MAX])
+    # slopes per radian of alpha
+    dcn = inside * h[H_CN1] * _DEG
+    dca = inside * (h[H_CA1] + 2.0 * h[H_CA2] * a_deg) * _DEG
+    dcm = inside * h[H_CM1] * _DEG
+    rs = rho * h[H_AREA]
+    # d(C qs)/d(ur), d(C qs)/d(wr) with qs = rho S V^2 / 2, dalpha/dur = -wr/V^2, dalpha/dwr = ur/V^2
+    half = 0.5 * rs
+    da_ur, da_wr = ca * rs * ur - dca * half * wr, ca * rs * wr + dca * half * ur
+    dn_ur, dn_wr = cn * rs * ur - dcn * half * wr, cn * rs * wr + dcn * half * ur
+    length = h[H_LENGTH]
+    dm_ur, dm_wr = length * (cmo * rs * ur - dcm * half * wr), length * (cmo * rs * wr + dcm * half * ur)
+    nx, nz = h[H_NOSE_X], h[H_NOSE_Z]
+    gxr, gzr = h[H_CG_X], h[H_CG_Z]
+    bxr, bzr = h[H_CB_X], h[H_CB_Z]
+    rtx, rtz = h[H_CT_X], h[H_CT_Z]
+    wg, bg = h[H_WEIGHT] * h[H_GRAVITY], h[H_BUOYANCY] * h[H_GRAVITY]
+    tx, tz = rotate(c, s, fxg, fzg, True)
+    # Per unit change of (ur, wr), for changes of theta, u, w, W_X, W_Z: body X, Z and M (about the
+    # CM) of the aero loads. d(ur, wr)/dtheta = (ww, -wu); d/dW_X = (c, s); d/dW_Z = (-s, c).
+    d_ur = (ww, 1.0, 0.0, c, -s)
+    d_wr = (-wu, 0.0, 1.0, s, c)
+    ax = np.empty(5)
+    az = np.empty(5)
+    am = np.empty(5)
+    for k in range(5):
+        da = da_ur * d_ur[k] + da_wr * d_wr[k]
+        dn = dn_ur * d_ur[k] + dn_wr * d_wr[k]
+        dm = dm_ur * d_ur[k] + dm_wr * d_wr[k]
+        ax[k], az[k], am[k] = da, dn, dm + nz * da - nx * dn
+    # Static and tether loads w.r.t. theta
+    gx_th, gz_th = -wg * c, -wg * s
+    bx_th, bz_th = bg * c, bg * s
+    tx_th, tz_th = -tz, tx  # d/dth of the ground->body rotation
+    fx_th = ax[0] + gx_th + bx_th + tx_th
+    fz_th = az[0] + gz_th + bz_th + tz_th
+    m_th = am[0] + (gzr * gx_th - gxr * gz_th) + (bzr * bx_th - bxr * bz_th) + (rtz * tx_th - rtx * tz_th)
+    mx, mz, iy = h[H_MASS_X], h[H_MASS_Z], h[H_INERTIA]
+
+    js[:, :] = 0.0
+    js[0, 2], js[0, 3], js[0, 4] = s * u - c * w, -c, -s
+    js[1, 2], js[1, 3], js[1, 4] = c * u + s * w, s, -c
+    js[2, 5] = 1.0
+    js[3, 2], js[3, 3], js[3, 4], js[3, 5] = fx_th / mx, ax[1] / mx, (ax[2] - mz * q) / mx, -mz * w / mx
+    js[4, 2], js[4, 3], js[4, 4], js[4, 5] = fz_th / mz, (az[1] + mx * q) / mz, az[2] / mz, mx * u / mz
+    js[5, 2] = m_th / iy
+    js[5, 3] = (am[1] - (mx - mz) * w) / iy
+    js[5, 4] = (am[2] - (mx - mz) * u) / iy
+
+    jf[:, :] = 0.0
+    # body tether force: tx = -c FX + s FZ, tz = -s FX - c FZ
+    jf[3, 0], jf[3, 1] = -c / mx, s / mx
+    jf[4, 0], jf[4, 1] = -s / mz, -c / mz
+    jf[5, 0], jf[5, 1] = (rtz * -c - rtx * -s) / iy, (rtz * s - rtx * -c) / iy
+
+    jw[:, :] = 0.0
+    jw[3, 0], jw[3, 1] = ax[3] / mx, ax[4] / mx
+    jw[4, 0], jw[4, 1] = az[3] / mz, az[4] / mz
+    jw[5, 0], jw[5, 1] = am[3] / iy, am[4] / iy
 
 
 def hull_jacobian(
@@ -348,85 +434,39 @@ def hull_jacobian(
     zero outside the trusted alpha range (the held end values); at zero airspeed the aerodynamic
     terms and their derivatives vanish (``q0 dalpha/du = -rho S w_rel / 2`` is regular there).
     """
-    _, _, th, u, w, q = _floats(np.asarray(state, dtype=float))
-    wx, wz = _floats(np.asarray(wind, dtype=float))
-    fxg, fzg = _floats(np.asarray(tether_force, dtype=float))
-    m = model
-    c, s = math.cos(th), math.sin(th)
-    wu, ww = _rotate(c, s, wx, wz, True)
-    ur, wr = u - wu, w - ww
-    a_raw = math.atan2(wr, ur) * _DEG
-    a_deg = _clip_scalar(a_raw, m.alpha_min, m.alpha_max)
-    inside = 1.0 if m.alpha_min < a_raw < m.alpha_max else 0.0
-    cn, ca, cmo = _poly(m, a_deg)
-    # slopes per radian of alpha
-    dcn = inside * m.cn[1] * _DEG
-    dca = inside * (m.ca[1] + 2.0 * m.ca[2] * a_deg) * _DEG
-    dcm = inside * m.cm[1] * _DEG
-    rs = rho * m.area
-    # d(C qs)/d(ur), d(C qs)/d(wr) with qs = rho S V^2 / 2, dalpha/dur = -wr/V^2, dalpha/dwr = ur/V^2
-    half = 0.5 * rs
-
-    def grad(coef: float, slope: float, scale: float = 1.0) -> tuple[float, float]:
-        return (scale * (coef * rs * ur - slope * half * wr), scale * (coef * rs * wr + slope * half * ur))
-
-    da_ur, da_wr = grad(ca, dca)
-    dn_ur, dn_wr = grad(cn, dcn)
-    dm_ur, dm_wr = grad(cmo, dcm, m.length)
-    # relative velocity w.r.t. theta, u, w and the wind
-    dur_dth, dwr_dth = ww, -wu  # d(wu)/dth = -ww, d(ww)/dth = wu
-    dur_dwx, dur_dwz = c, -s
-    dwr_dwx, dwr_dwz = s, c
-    nx, nz = m.r_nose
-    gxr, gzr = m.r_cg
-    bxr, bzr = m.r_cb
-    rtx, rtz = m.r_ct
-    wg, bg = m.weight * m.gravity, m.buoyancy * m.gravity
-    tx, tz = _rotate(c, s, fxg, fzg, True)
-
-    # Per unit change of (ur, wr): body X, Z and M (about the CM) of the aero loads
-    def aero_rows(d_ur: float, d_wr: float) -> tuple[float, float, float]:
-        da = da_ur * d_ur + da_wr * d_wr
-        dn = dn_ur * d_ur + dn_wr * d_wr
-        dm = dm_ur * d_ur + dm_wr * d_wr
-        return da, dn, dm + nz * da - nx * dn
-
-    ax_th, az_th, am_th = aero_rows(dur_dth, dwr_dth)
-    ax_u, az_u, am_u = aero_rows(1.0, 0.0)
-    ax_w, az_w, am_w = aero_rows(0.0, 1.0)
-    ax_wx, az_wx, am_wx = aero_rows(dur_dwx, dwr_dwx)
-    ax_wz, az_wz, am_wz = aero_rows(dur_dwz, dwr_dwz)
-    # Static and tether loads w.r.t. theta
-    gx_th, gz_th = -wg * c, -wg * s
-    bx_th, bz_th = bg * c, bg * s
-    tx_th, tz_th = -tz, tx  # d/dth of the ground->body rotation
-    fx_th = ax_th + gx_th + bx_th + tx_th
-    fz_th = az_th + gz_th + bz_th + tz_th
-    m_th = am_th + (gzr * gx_th - gxr * gz_th) + (bzr * bx_th - bxr * bz_th) + (rtz * tx_th - rtx * tz_th)
-    mx, mz, iy = m.mass_x, m.mass_z, m.inertia
-
-    js = np.zeros((6, 6))
-    dxg_th, dzg_th = s * u - c * w, c * u + s * w
-    js[0, 2], js[0, 3], js[0, 4] = dxg_th, -c, -s
-    js[1, 2], js[1, 3], js[1, 4] = dzg_th, s, -c
-    js[2, 5] = 1.0
-    js[3, 2], js[3, 3], js[3, 4], js[3, 5] = fx_th / mx, ax_u / mx, (ax_w - mz * q) / mx, -mz * w / mx
-    js[4, 2], js[4, 3], js[4, 4], js[4, 5] = fz_th / mz, (az_u + mx * q) / mz, az_w / mz, mx * u / mz
-    js[5, 2] = m_th / iy
-    js[5, 3] = (am_u - (mx - mz) * w) / iy
-    js[5, 4] = (am_w - (mx - mz) * u) / iy
-
-    jf = np.zeros((6, 2))
-    # body tether force: tx = -c FX + s FZ, tz = -s FX - c FZ
-    jf[3] = (-c / mx, s / mx)
-    jf[4] = (-s / mz, -c / mz)
-    jf[5] = ((rtz * -c - rtx * -s) / iy, (rtz * s - rtx * -c) / iy)
-
-    jw = np.zeros((6, 2))
-    jw[3] = (ax_wx / mx, ax_wz / mx)
-    jw[4] = (az_wx / mz, az_wz / mz)
-    jw[5] = (am_wx / iy, am_wz / iy)
+    wx, wz = (float(v) for v in np.asarray(wind, dtype=float))
+    fxg, fzg = (float(v) for v in np.asarray(tether_force, dtype=float))
+    js, jf, jw = np.empty((6, 6)), np.empty((6, 2)), np.empty((6, 2))
+    jacobian_into(model.constants(), np.ascontiguousarray(state, dtype=float), wx, wz, float(rho), fxg, fzg,
+                  js, jf, jw)
     return HullJacobian(js, jf, jw)
+
+
+@compiled
+def confluence_point_at(h: NDArray[np.float64], X: NDArray[np.float64]) -> tuple[float, float, float, float]:
+    """Position (m) and velocity (m/s) of the confluence point CT in the ground frame: ``(x, z, v_x, v_z)``."""
+    c, s = math.cos(X[2]), math.sin(X[2])
+    rx, rz = h[H_CT_X], h[H_CT_Z]
+    ox, oz = rotate(c, s, rx, rz, False)
+    vx, vz = rotate(c, s, X[3] + X[5] * rz, X[4] - X[5] * rx, False)
+    return X[0] + ox, X[1] + oz, vx, vz
+
+
+@compiled
+def confluence_jacobian_into(h: NDArray[np.float64], X: NDArray[np.float64], jp: NDArray[np.float64],
+                             jv: NDArray[np.float64]) -> None:
+    """``d position / d state`` and ``d velocity / d state`` of :func:`confluence_point_at`, each (2, 6)."""
+    th, u, w, q = X[2], X[3], X[4], X[5]
+    c, s = math.cos(th), math.sin(th)
+    rx, rz = h[H_CT_X], h[H_CT_Z]
+    ox, oz = rotate(c, s, rx, rz, False)
+    vx, vz = rotate(c, s, u + q * rz, w - q * rx, False)
+    jp[:, :] = 0.0
+    jp[0, 0], jp[0, 2] = 1.0, oz
+    jp[1, 1], jp[1, 2] = 1.0, -ox
+    jv[:, :] = 0.0
+    jv[0, 2], jv[0, 3], jv[0, 4], jv[0, 5] = vz, -c, -s, oz
+    jv[1, 2], jv[1, 3], jv[1, 4], jv[1, 5] = -vx, s, -c, -ox
 
 
 def confluence_point(state: ArrayLike, model: HullModel) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
@@ -434,29 +474,24 @@ def confluence_point(state: ArrayLike, model: HullModel) -> tuple[NDArray[np.flo
 
     ``position = r_CM + R(theta) r``, ``velocity = v_CM + q x r`` with ``r`` the CM-to-CT lever arm
     (the note prints ``r_CG``; the rigid-body kinematics need the mass centre, the origin of the
-    state). In body axes ``q x r = (q r_z, -q r_x)``. Arrays broadcast on axis 0 like the state.
+    state). In body axes ``q x r = (q r_z, -q r_x)``. One state (6,) or a batch (6, n).
     The cable's top boundary condition projects this velocity on the top node's tangent/normal.
     """
     st = np.asarray(state, dtype=float)
-    c, s = np.cos(st[2]), np.sin(st[2])
-    rx, rz = model.r_ct
-    ox, oz = _rotate(c, s, rx, rz, False)
-    vx, vz = _rotate(c, s, st[3] + st[5] * rz, st[4] - st[5] * rx, False)
-    return np.array([st[0] + ox, st[1] + oz]), np.array([vx, vz])
+    if st.ndim == 1:
+        px, pz, vx, vz = confluence_point_at(model.constants(), np.ascontiguousarray(st))
+        return np.array([px, pz]), np.array([vx, vz])
+    points = [confluence_point_at(model.constants(), np.ascontiguousarray(st[:, j])) for j in range(st.shape[1])]
+    values = np.array(points).T
+    return values[:2], values[2:]
 
 
 def confluence_point_jacobian(
     state: ArrayLike, model: HullModel
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """``(d position / d state, d velocity / d state)`` of :func:`confluence_point`, each (2, 6)."""
-    _, _, th, u, w, q = _floats(np.asarray(state, dtype=float))
-    c, s = math.cos(th), math.sin(th)
-    rx, rz = model.r_ct
-    ox, oz = _rotate(c, s, rx, rz, False)
-    vbx, vbz = u + q * rz, w - q * rx
-    vx, vz = _rotate(c, s, vbx, vbz, False)
-    jp = np.array([[1.0, 0.0, oz, 0.0, 0.0, 0.0], [0.0, 1.0, -ox, 0.0, 0.0, 0.0]])
-    jv = np.array([[0.0, 0.0, vz, -c, -s, oz], [0.0, 0.0, -vx, s, -c, -ox]])
+    jp, jv = np.empty((2, 6)), np.empty((2, 6))
+    confluence_jacobian_into(model.constants(), np.ascontiguousarray(state, dtype=float), jp, jv)
     return jp, jv
 
 
@@ -496,16 +531,20 @@ class HullTrim:
         return np.array([0.0, 0.0, self.theta, 0.0, 0.0, 0.0])
 
 
-def _moment_about_ct(
-    model: HullModel, theta: Any, wind_speed: float, rho: float, xp: type, vertical_wind: float = 0.0
-) -> Any:
+@compiled
+def moment_about_ct_at(h: NDArray[np.float64], theta: float, wind_speed: float, rho: float,
+                       vertical_wind: float) -> float:
     """Moment about the confluence point (N m, nose-up +) of aero, weight and buoyancy, hull at rest.
 
     Eq. 23 done right: M_CT = M_CM - r_CT x F (the tether itself has no moment about CT).
     """
-    _, _, _, _, fx, fz, mom = _loads(model, theta, 0.0, 0.0, wind_speed, vertical_wind, rho, xp)
-    rtx, rtz = model.r_ct
-    return mom - (rtz * fx - rtx * fz)
+    _, _, _, _, fx, fz, mom = loads_at(h, theta, 0.0, 0.0, wind_speed, vertical_wind, rho)
+    return mom - (h[H_CT_Z] * fx - h[H_CT_X] * fz)
+
+
+def _moment_about_ct(model: HullModel, theta: float, wind_speed: float, rho: float, vertical_wind: float = 0.0
+                     ) -> float:
+    return moment_about_ct_at(model.constants(), float(theta), float(wind_speed), float(rho), float(vertical_wind))
 
 
 def zero_wind_pitch(model: HullModel) -> float:
@@ -557,7 +596,7 @@ def trim(
         raise ValueError(f"vertical_wind = {vertical!r}: expected a finite speed (m/s)")
 
     def f(t: float) -> float:
-        return _moment_about_ct(model, t, u, rho, _Scalar, vertical)
+        return _moment_about_ct(model, t, u, rho, vertical)
 
     n = math.ceil(limit_deg / step_deg)
     grid = np.radians(step_deg) * np.arange(n + 1)
@@ -567,7 +606,7 @@ def trim(
         theta = 0.0
     else:
         sign = 1.0 if f0 > 0.0 else -1.0  # the direction the moment turns a level hull
-        values = _moment_about_ct(model, sign * grid, u, rho, _Array, vertical)
+        values = np.array([_moment_about_ct(model, sign * g, u, rho, vertical) for g in grid])
         crossed = np.nonzero(sign * values <= 0.0)[0]
         if crossed.size:
             k = int(crossed[0])
@@ -593,20 +632,18 @@ def pitch_balance(
     u, rho, theta, vertical = float(wind_speed), float(rho), float(theta), float(vertical_wind)
     if not math.isfinite(vertical):
         raise ValueError(f"vertical_wind = {vertical!r}: expected a finite speed (m/s)")
-    c, s, aa, nn, _, _, _ = _loads(model, theta, 0.0, 0.0, u, vertical, rho, _Scalar)
+    c, s, aa, nn, _, _, _ = loads_at(model.constants(), theta, 0.0, 0.0, u, vertical, rho)
     # Aero in ground axes; weight and buoyancy are vertical whatever the pitch, so add them in the
     # ground frame directly (exact zero-wind answer: no rotation round-off).
-    gx, gz = _rotate(c, s, aa, nn, False)
+    gx, gz = rotate(c, s, aa, nn, False)
     sum_x, sum_z = gx, gz + model.net_lift
     tension = math.hypot(sum_x, sum_z)
     phi = math.atan2(sum_z, sum_x)
     h = 1e-6
-    slope = _moment_about_ct(model, theta + h, u, rho, _Scalar, vertical) - _moment_about_ct(
-        model, theta - h, u, rho, _Scalar, vertical
-    )
+    slope = _moment_about_ct(model, theta + h, u, rho, vertical) - _moment_about_ct(model, theta - h, u, rho, vertical)
     alpha = float(air_data([0.0, 0.0, theta, 0.0, 0.0, 0.0], [u, vertical])[0])
-    offset = np.array(_rotate(c, s, *model.r_ct, False))
-    moment = _moment_about_ct(model, theta, u, rho, _Scalar, vertical)
+    offset = np.array(rotate(c, s, *model.r_ct, False))
+    moment = _moment_about_ct(model, theta, u, rho, vertical)
     return HullTrim(
         u, rho, theta, alpha, tension, phi, np.array([-sum_x, -sum_z]), offset, slope / (2 * h), True,
         "force balance at the given pitch", moment,

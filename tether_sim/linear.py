@@ -43,7 +43,7 @@ from numpy.typing import ArrayLike, NDArray
 from .cable import EPS, constitutive, node_positions
 from .params import Params
 from .system import CoupledSystem, TrimState
-from .wind import MeanWind, VonKarmanSpectrum, harmonic_band
+from .wind import MeanWind, VonKarmanSpectrum, WindKernel, harmonic_band, kernel_of, sample_wind
 
 Array = NDArray[np.float64]
 ComplexArray = NDArray[np.complex128]
@@ -95,21 +95,21 @@ class _GustInputWind:
         self.a = 0.0
         self.b = 0.0
         self.t0 = 0.0
+        self._mean_kernel = kernel_of(mean)
 
-    def _gust(self, t: float) -> float:
-        return self.a + self.b * (t - self.t0)
+    def kernel(self) -> WindKernel:
+        """The mean wind with the probe gust at its target (:class:`tether_sim.wind.WindKernel`)."""
+        target = -1 if self.target is None else int(self.target)
+        return self._mean_kernel._replace(probe_target=target, probe_a=float(self.a), probe_b=float(self.b),
+                                          probe_t0=float(self.t0))
 
     def velocity(self, x: ArrayLike, z: ArrayLike, t: float) -> tuple[Array, Array]:
         x, z = np.broadcast_arrays(np.asarray(x, dtype=float), np.asarray(z, dtype=float))
-        vertical = np.full(x.shape, self._gust(t) if self.target is None else 0.0)
-        return np.asarray(self.mean.speed_at(z)), vertical
+        return sample_wind(self.kernel(), x, z, t, on_tether=False)
 
     def velocity_on_tether(self, x: ArrayLike, z: ArrayLike, t: float) -> tuple[Array, Array]:
         x, z = np.broadcast_arrays(np.asarray(x, dtype=float), np.asarray(z, dtype=float))
-        vertical = np.zeros(x.shape)
-        if self.target is not None:
-            vertical[self.target] = self._gust(t)
-        return np.asarray(self.mean.speed_at(z)), vertical
+        return sample_wind(self.kernel(), x, z, t, on_tether=True)
 
     def vertical_gust_at_reference(self, t: ArrayLike) -> Array:
         return np.zeros(np.shape(t))

@@ -1,19 +1,21 @@
-"""Newton-Raphson for the implicit steps, on banded systems, with a backtracking line search.
+"""Newton-Raphson for the implicit steps: banded LU with partial pivoting, and the line-search loop.
 
-One solver serves the tether alone (:class:`tether_sim.cable.Tether`) and the coupled hull and
-tether (:class:`tether_sim.system.CoupledSystem`): they differ only in their residual, Jacobian and
-bandwidths.
+One solver serves the tether alone and the coupled hull and tether (:mod:`tether_sim.step` assembles
+their residual and Jacobian); it is compiled (:mod:`tether_sim.jit`) and allocates nothing per call.
+
+Banded storage is LAPACK's ``gbtrf`` layout: a matrix with ``kl`` sub- and ``ku`` super-diagonals
+sits in ``ab`` of shape ``(2 kl + ku + 1, n)`` with ``ab[kl + ku + i - j, j] = A[i, j]``; the first
+``kl`` rows are room for the fill-in that row interchanges create (they must be zero on entry).
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.linalg import solve_banded
+
+from .jit import compiled
 
 Array = NDArray[np.float64]
 
@@ -35,61 +37,91 @@ class NewtonSettings:
     line_search_halvings: int = 12
 
 
-def newton_solve(
-    evaluate: Callable[[Array], tuple[Array, Any]],
-    jacobian: Callable[[Array, Any], Array],
-    x0: Array,
-    residual_scale: Array,
-    update_scale: Array,
-    bands: tuple[int, int],
-    settings: NewtonSettings,
-) -> tuple[Array, int]:
-    """Solve ``R(x) = 0``; returns the solution and the number of Newton iterations taken.
+@compiled
+def banded_lu(ab: Array, kl: int, ku: int, pivots: NDArray[np.int64]) -> bool:
+    """Factor the banded matrix in ``ab`` in place (LAPACK ``dgbtf2``: P A = L U, partial pivoting).
 
-    ``evaluate(x) -> (R, context)`` gives the unscaled residual and whatever the Jacobian can reuse;
-    ``jacobian(x, context)`` returns the Jacobian in LAPACK banded storage for ``bands``. The
-    iteration stops when the last full update, scaled by ``update_scale``, and the residual *at the
-    returned state*, scaled by ``residual_scale``, are both at most ``settings.tolerance``. A
-    backtracking line search halves the step until the scaled residual norm decreases (a full
-    Newton step can jump back and forth across a sharp knee of the tension law for ever).
-    Raises :class:`NewtonConvergenceError` (never returns a non-finite state).
+    Returns False if a pivot is exactly zero (singular matrix); ``pivots[j]`` is the row swapped with ``j``.
     """
-    tol = settings.tolerance
-    x = np.array(x0, dtype=float)
-    R, context = evaluate(x)
-    R_scaled = R * residual_scale
-    worst = int(np.argmax(np.abs(R_scaled))) if np.all(np.isfinite(R_scaled)) else 0
-    iterations = 0
-    for _ in range(settings.max_iterations):
-        if not np.all(np.isfinite(R_scaled)):
-            worst = int(np.flatnonzero(~np.isfinite(R_scaled))[0])
-            break
-        ab = jacobian(x, context)
-        if not np.all(np.isfinite(ab)):
-            break
-        try:
-            update = solve_banded(bands, ab, -R, overwrite_ab=True, check_finite=False)
-        except (np.linalg.LinAlgError, ValueError):
-            break
-        iterations += 1
-        if not np.all(np.isfinite(update)):
-            break
-        norm = float(np.dot(R_scaled, R_scaled))
-        scaled_update = float(np.max(np.abs(update) * update_scale))
-        step = 1.0
-        for _ in range(settings.line_search_halvings):
-            trial = x + step * update
-            R_trial, context_trial = evaluate(trial)
-            R_trial_scaled = R_trial * residual_scale
-            if np.all(np.isfinite(R_trial_scaled)) and (
-                np.max(np.abs(R_trial_scaled)) <= tol
-                or float(np.dot(R_trial_scaled, R_trial_scaled)) < (1.0 - 1e-4 * step) * norm
-            ):
-                break
-            step *= 0.5
-        x, R, R_scaled, context = trial, R_trial, R_trial_scaled, context_trial
-        if np.all(np.isfinite(R_scaled)):
-            worst = int(np.argmax(np.abs(R_scaled)))
-        if step == 1.0 and scaled_update <= tol and np.max(np.abs(R_scaled)) <= tol:
-            return x, iterations
-    raise NewtonConvergenceError(worst)
+    n = ab.shape[1]
+    kv = kl + ku
+    last = 0  # the last column the factorisation has reached so far (grows with the pivots' reach)
+    for j in range(n):
+        km = min(kl, n - 1 - j)
+        best = 0
+        size = abs(ab[kv, j])
+        for i in range(1, km + 1):
+            if abs(ab[kv + i, j]) > size:
+                size = abs(ab[kv + i, j])
+                best = i
+        pivots[j] = j + best
+        if ab[kv + best, j] == 0.0:
+            return False
+        last = max(last, min(j + ku + best, n - 1))
+        if best != 0:
+            for col in range(j, last + 1):
+                a = ab[kv + j - col, col]
+                ab[kv + j - col, col] = ab[kv + j + best - col, col]
+                ab[kv + j + best - col, col] = a
+        if km > 0:
+            inverse = 1.0 / ab[kv, j]
+            for i in range(1, km + 1):
+                ab[kv + i, j] *= inverse
+            for col in range(j + 1, last + 1):
+                a_jc = ab[kv + j - col, col]
+                if a_jc != 0.0:
+                    for i in range(1, km + 1):
+                        ab[kv + j + i - col, col] -= ab[kv + i, j] * a_jc
+    return True
+
+
+@compiled
+def banded_lu_solve(ab: Array, kl: int, ku: int, pivots: NDArray[np.int64], b: Array) -> None:
+    """Solve ``A x = b`` in place in ``b`` with the factors of :func:`banded_lu` (LAPACK ``dgbtrs``)."""
+    n = ab.shape[1]
+    kv = kl + ku
+    for j in range(n - 1):  # L y = P b
+        km = min(kl, n - 1 - j)
+        swap = pivots[j]
+        if swap != j:
+            b[j], b[swap] = b[swap], b[j]
+        for i in range(1, km + 1):
+            b[j + i] -= ab[kv + i, j] * b[j]
+    for j in range(n - 1, -1, -1):  # U x = y; U has kl + ku super-diagonals
+        b[j] /= ab[kv, j]
+        for i in range(max(0, j - kv), j):
+            b[i] -= ab[kv + i - j, j] * b[j]
+
+
+@compiled
+def all_finite(values: Array) -> bool:
+    """True when every entry of ``values`` (any shape) is finite."""
+    for v in values.ravel():
+        if not np.isfinite(v):
+            return False
+    return True
+
+
+@compiled
+def scaled_max(values: Array, weights: Array) -> tuple[float, int]:
+    """``max |values * weights|`` and where it is (the first non-finite entry wins, as infinity)."""
+    largest = -1.0
+    where = 0
+    for i in range(values.size):
+        v = abs(values[i] * weights[i])
+        if not np.isfinite(v):
+            return np.inf, i
+        if v > largest:
+            largest = v
+            where = i
+    return largest, where
+
+
+__all__ = [
+    "NewtonConvergenceError",
+    "NewtonSettings",
+    "all_finite",
+    "banded_lu",
+    "banded_lu_solve",
+    "scaled_max",
+]

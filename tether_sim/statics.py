@@ -24,22 +24,27 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.optimize import root
 
+from .atmosphere import density_at
 from .cable import (
+    C_DS,
+    C_MASS,
     EPS,
+    NODE_TERMS,
     PHI,
+    T_DN,
+    T_F1,
+    T_F2,
+    T_T,
     CableProperties,
-    Environment,
-    OldLevel,
-    WindFunction,
-    _k_mean_times,
-    _node_terms,
-    box_jacobian,
-    constitutive,
+    box_block,
+    box_rows_into,
     node_positions,
-    sample_environment,
+    node_terms_into,
     strain_for_tension,
     tension,
 )
+from .jit import compiled
+from .wind import SteadyWind, WindKernel, WindModel, winds_into
 
 Array = NDArray[np.float64]
 
@@ -81,12 +86,69 @@ class StaticShape:
         return float(self.Y[0, PHI])
 
 
-def _static_box_residual(pair: Array, env: Environment, props: CableProperties) -> Array:
-    """Rows 1-2 of the box equations at rest for one box (``pair`` = nodes a, b)."""
-    terms = _node_terms(pair, env, props)
-    a, b = slice(0, 1), slice(1, 2)
-    space = _k_mean_times(pair[a], pair[b], terms, terms, a, b)[0] / props.ds
-    return np.array([space[0] + 0.5 * (terms.F1[0] + terms.F1[1]), space[1] + 0.5 * (terms.F2[0] + terms.F2[1])])
+@compiled
+def march_into(c: Array, atmosphere: Array, wind: WindKernel, time: float, angle_top: float, strain_top: float,
+               top_height: float, Y: Array, x_rel: Array, z_rel: Array, pair: Array, terms: Array, env: Array,
+               block: Array, zero_rows: Array, rows: Array, points: Array) -> int:
+    """March the static box equations from the top node down; positions relative to the top node (m).
+
+    Each box is a 2 x 2 Newton problem for the node below a known one (its residual is the box
+    scheme's own, :func:`tether_sim.cable.box_rows_into` with no time terms; its Jacobian the box
+    block's angle and strain columns). Returns -1, or the node at which Newton did not converge.
+    The rest are work arrays: ``pair`` (2, 4), ``terms`` (2, NODE_TERMS), ``env`` (3, 2),
+    ``block`` (4, 8), ``zero_rows`` (1, 4) zeros, ``rows`` (4,), ``points`` (2, 2).
+    """
+    n = Y.shape[0]
+    ds = c[C_DS]
+    Y[:, :] = 0.0
+    Y[n - 1, PHI] = angle_top
+    Y[n - 1, EPS] = strain_top
+    x_rel[n - 1] = 0.0
+    z_rel[n - 1] = 0.0
+    half = 0.5 * ds
+    for a in range(n - 2, -1, -1):
+        b = a + 1
+        pair[:, :] = 0.0
+        pair[1, :] = Y[b, :]
+        # first guess: one explicit step of the static ODEs from node b
+        points[0, 1], points[1, 1] = x_rel[b], top_height + z_rel[b]
+        env[0, 1] = density_at(atmosphere, points[1, 1])
+        winds_into(wind, points[0, 1:], points[1, 1:], time, b, env[1, 1:], env[2, 1:])
+        node_terms_into(pair[1:], env[0, 1:], env[1, 1:], env[2, 1:], c, terms[1:])
+        pair[0, PHI] = Y[b, PHI] - ds * terms[1, T_F2] / terms[1, T_T]
+        pair[0, EPS] = Y[b, EPS] - ds * terms[1, T_F1] / terms[1, T_DN]
+        converged = False
+        for _ in range(50):
+            xa = x_rel[b] - half * ((1.0 + pair[0, EPS]) * math.cos(pair[0, PHI])
+                                    + (1.0 + pair[1, EPS]) * math.cos(pair[1, PHI]))
+            za = z_rel[b] - half * ((1.0 + pair[0, EPS]) * math.sin(pair[0, PHI])
+                                    + (1.0 + pair[1, EPS]) * math.sin(pair[1, PHI]))
+            points[0, 0], points[1, 0] = xa, top_height + za
+            env[0, 0] = density_at(atmosphere, points[1, 0])
+            winds_into(wind, points[0, :1], points[1, :1], time, a, env[1, :1], env[2, :1])
+            node_terms_into(pair, env[0], env[1], env[2], c, terms)
+            # at rest the box equations are the statics: no time terms (dt = inf), all weight on one level
+            box_rows_into(pair, pair, terms, zero_rows, c[C_MASS], ds, math.inf, 1.0, rows, 0)
+            box_block(0, pair, pair, terms, c[C_MASS], ds, math.inf, 1.0, block)
+            j00, j01, j10, j11 = block[0, PHI], block[0, EPS], block[1, PHI], block[1, EPS]
+            det = j00 * j11 - j01 * j10
+            step_phi = -(j11 * rows[0] - j01 * rows[1]) / det
+            step_eps = -(-j10 * rows[0] + j00 * rows[1]) / det
+            if not (math.isfinite(step_phi) and math.isfinite(step_eps)):
+                break
+            pair[0, PHI] += step_phi
+            pair[0, EPS] += step_eps
+            if abs(step_phi) < 1e-13 and abs(step_eps) < 1e-16:
+                converged = True
+                break
+        if not converged:
+            return a
+        Y[a, :] = pair[0, :]
+        x_rel[a] = x_rel[b] - half * ((1.0 + pair[0, EPS]) * math.cos(pair[0, PHI])
+                                      + (1.0 + pair[1, EPS]) * math.cos(pair[1, PHI]))
+        z_rel[a] = z_rel[b] - half * ((1.0 + pair[0, EPS]) * math.sin(pair[0, PHI])
+                                      + (1.0 + pair[1, EPS]) * math.sin(pair[1, PHI]))
+    return -1
 
 
 def _march(
@@ -94,60 +156,22 @@ def _march(
     tension_top: float,
     angle_top: float,
     top_height: float,
-    wind: WindFunction | None,
+    wind: WindModel | None,
     time: float,
 ) -> tuple[Array, Array, Array]:
-    """March the static box equations from the top down; positions relative to the top node."""
+    """March the static box equations from the top down (:func:`march_into`); positions relative to the top node."""
     n = props.nodes
-    Y = np.zeros((n, 4))
-    Y[-1, PHI] = angle_top
-    Y[-1, EPS] = strain_for_tension(tension_top, props)
-    x_rel = np.zeros(n)
-    z_rel = np.zeros(n)
-    half = 0.5 * props.ds
-    for a in range(n - 2, -1, -1):
-        b = a + 1
-        pair = np.zeros((2, 4))
-        pair[1] = Y[b]
-        # first guess: one explicit step of the static ODEs
-        law_b = constitutive(np.array([Y[b, EPS]]), props)
-        env_b = sample_environment(
-            np.array([x_rel[b]]), np.array([top_height + z_rel[b]]), time, wind, props.atmosphere
-        )
-        terms_b = _node_terms(pair[1:], env_b, props)
-        pair[0, PHI] = Y[b, PHI] - props.ds * terms_b.F2[0] / law_b.T[0]
-        pair[0, EPS] = Y[b, EPS] - props.ds * terms_b.F1[0] / law_b.dN[0]
-        for _ in range(50):
-            stretch = 1.0 + pair[:, EPS]
-            xa = x_rel[b] - half * (stretch[0] * math.cos(pair[0, PHI]) + stretch[1] * math.cos(pair[1, PHI]))
-            za = z_rel[b] - half * (stretch[0] * math.sin(pair[0, PHI]) + stretch[1] * math.sin(pair[1, PHI]))
-            env = sample_environment(
-                np.array([xa, x_rel[b]]), np.array([top_height + za, top_height + z_rel[b]]), time, wind,
-                props.atmosphere,
-            )
-            r = _static_box_residual(pair, env, props)
-            # the static Jacobian is the box Jacobian without time terms (dt -> infinity, theta = 1)
-            J = box_jacobian(pair, OldLevel(pair, np.zeros((1, 4))), env, _one_box(props), math.inf, 1.0)[0]
-            jac = J[np.ix_([0, 1], [PHI, EPS])]
-            step = np.linalg.solve(jac, -r)
-            pair[0, PHI] += step[0]
-            pair[0, EPS] += step[1]
-            if abs(step[0]) < 1e-13 and abs(step[1]) < 1e-16:
-                break
-        else:
-            raise StaticsError(f"static march did not converge at node {a}")
-        Y[a] = pair[0]
-        stretch = 1.0 + pair[:, EPS]
-        x_rel[a] = x_rel[b] - half * (stretch[0] * math.cos(pair[0, PHI]) + stretch[1] * math.cos(pair[1, PHI]))
-        z_rel[a] = z_rel[b] - half * (stretch[0] * math.sin(pair[0, PHI]) + stretch[1] * math.sin(pair[1, PHI]))
+    Y, x_rel, z_rel = np.zeros((n, 4)), np.zeros(n), np.zeros(n)
+    kernel = (wind if wind is not None else SteadyWind(0.0, 0.0)).kernel()
+    failed = march_into(
+        props.constants(), props.atmosphere_constants(), kernel, float(time), float(angle_top),
+        float(strain_for_tension(tension_top, props)), float(top_height), Y, x_rel, z_rel, np.zeros((2, 4)),
+        np.zeros((2, NODE_TERMS)), np.zeros((3, 2)), np.zeros((4, 8)), np.zeros((1, 4)), np.zeros(4),
+        np.zeros((2, 2)),
+    )
+    if failed >= 0:
+        raise StaticsError(f"static march did not converge at node {failed}")
     return Y, x_rel, z_rel
-
-
-def _one_box(props: CableProperties) -> CableProperties:
-    """The same tether properties seen as a single box (for the per-box Jacobian)."""
-    from dataclasses import replace
-
-    return replace(props, nodes=2)
 
 
 def _shape(Y: Array, props: CableProperties) -> StaticShape:
@@ -159,7 +183,7 @@ def static_from_top(
     props: CableProperties,
     tension_top: float,
     angle_top: float,
-    wind: WindFunction | None = None,
+    wind: WindModel | None = None,
     top_height_guess: float | None = None,
     time: float = 0.0,
 ) -> StaticShape:
@@ -185,7 +209,7 @@ def static_from_top(
 def static_between(
     props: CableProperties,
     top: tuple[float, float],
-    wind: WindFunction | None = None,
+    wind: WindModel | None = None,
     time: float = 0.0,
 ) -> StaticShape:
     """The static tether from the anchor (0, 0) to the top at ``top`` = (X, Z) metres.

@@ -37,46 +37,31 @@ from numpy.typing import NDArray
 
 from .atmosphere import air_density
 from .cable import (
-    BANDS as CABLE_BANDS,
-)
-from .cable import (
     EPS,
-    PHI,
+    STATE_SCALE,
     CableProperties,
-    Environment,
-    OldLevel,
-    StepStats,
-    banded_jacobian,
     constitutive,
     end_forces,
-    extrapolate,
     node_positions,
-    residual_and_terms,
-    residual_scale,
-    sample_environment,
 )
 from .hull import (
     HullModel,
     air_data,
     body_to_ground,
     confluence_point,
-    confluence_point_jacobian,
-    hull_derivative,
-    hull_jacobian,
     trim,
 )
-from .newton import NewtonConvergenceError, NewtonSettings, newton_solve
 from .params import Params
 from .statics import StaticShape, anchor_clearance, static_from_top
+from .step import COUPLED_BANDS, HULL_STATES, StepFailureError, StepSolver, advance_subdivided
 from .telemetry import Telemetry
 from .wind import MeanWind, WindField, WindModel
 
 Array = NDArray[np.float64]
 
-BANDS = (7, 7)
+BANDS = COUPLED_BANDS
 """Bandwidths (lower, upper) of the coupled Jacobian."""
 
-HULL_STATES = 6
 _HULL_UPDATE_SCALE = np.ones(HULL_STATES)  # m, m, rad, m/s, m/s, rad/s
 
 
@@ -127,8 +112,7 @@ def solve_trim(params: Params, max_iterations: int = 60) -> TrimState:
     props = CableProperties.from_params(params)
     mean = MeanWind.from_params(params.wind)
 
-    def wind_on_tether(x: Array, z: Array, t: float) -> tuple[Array, Array]:
-        return np.asarray(mean.speed_at(z)), np.zeros_like(x)
+    wind_on_tether = WindField(mean, reference_x=0.0)  # the mean wind alone: (U(z), 0)
 
     height = 0.9 * props.length
     previous = math.nan
@@ -179,10 +163,10 @@ class CoupledSystem:
         self.trim = trim_state
         self.wind = wind
         self._n_cable = 4 * self.props.nodes
-        self._update_scale = np.concatenate(
-            (np.tile(1.0 / np.array([1.0, 1.0, 1.0, 1.0e-3]), self.props.nodes), _HULL_UPDATE_SCALE)
-        )
-        self.stats = StepStats()
+        self._update_scale = np.concatenate((np.tile(1.0 / STATE_SCALE, self.props.nodes), _HULL_UPDATE_SCALE))
+        self._solver = StepSolver(self.props, self.sim.theta, self.sim.newton_tolerance,
+                                  self.sim.newton_max_iterations, self.model)
+        self.stats = self._solver.stats
         self.reset()
 
     @classmethod
@@ -203,7 +187,7 @@ class CoupledSystem:
         self.time = float(start_time)
         self.Y = self.trim.tether.Y.copy()
         self.X = self.trim.hull_state.copy()
-        self._history: list[tuple[Array, float]] = []  # earlier [Y, X] levels and the steps from them
+        self._solver.forget()  # the predictor must not extrapolate across a reset
         self.top_gap = np.zeros(2)
         self.top_gap_max = 0.0
 
@@ -227,7 +211,7 @@ class CoupledSystem:
             raise ValueError("state vector: expected finite values")
         self.Y = z[: self._n_cable].reshape(-1, 4).copy()
         self.X = z[self._n_cable :].copy()
-        self._history = []  # a new state: the predictor must not extrapolate from the old trajectory
+        self._solver.forget()  # a new state: the predictor must not extrapolate from the old trajectory
 
     @property
     def unknown_scales(self) -> Array:
@@ -235,25 +219,17 @@ class CoupledSystem:
         return 1.0 / self._update_scale
 
     # -- inputs at a level --------------------------------------------------------------------
-    def _tether_environment(self, Y: Array, t: float) -> Environment:
-        x, z = node_positions(Y, self.props)
-        return sample_environment(x, z, t, self.wind.velocity_on_tether, self.props.atmosphere)
-
     def _hull_inputs(self, X: Array, t: float) -> tuple[Array, float]:
         wx, wz = self.wind.velocity(np.array([X[0]]), np.array([X[1]]), t)
         rho = float(air_density(self.params.atmosphere, X[1]))
         return np.array([float(wx[0]), float(wz[0])]), rho
 
-    def _tether_force(self, Y_top: Array) -> tuple[Array, float, float]:
-        law = constitutive(np.array([Y_top[EPS]]), self.props)
-        c, s = math.cos(Y_top[PHI]), math.sin(Y_top[PHI])
-        return -float(law.T[0]) * np.array([c, s]), float(law.T[0]), float(law.dT[0])
-
     # -- stepping -----------------------------------------------------------------------------
     def step(self, dt: float | None = None) -> None:
         """Advance by ``dt`` (default ``sim.dt``), halving on failure up to ``sim.max_subdivisions``.
 
-        Raises :class:`CoupledSolverError`; the state is then unchanged.
+        The step itself is :func:`tether_sim.step.implicit_step` (compiled). Raises
+        :class:`CoupledSolverError`; the state is then unchanged.
         """
         dt = self.sim.dt if dt is None else float(dt)
         if not (dt > 0.0 and math.isfinite(dt)):
@@ -263,98 +239,23 @@ class CoupledSystem:
         self.top_gap = cp - np.array([x[-1], z[-1]])
         self.top_gap_max = max(self.top_gap_max, float(np.hypot(*self.top_gap)))
         correction = self.top_gap / self.sim.position_correction_time
-        saved = (self.Y.copy(), self.X.copy(), self.time, list(self._history))
+        kernel = self.wind.kernel()
+        saved = (self.Y.copy(), self.X.copy(), self.time, self._solver.history)
+
+        def leaf(t_old: float, t_new: float) -> None:
+            new = self._solver.solve(self.state_vector, t_old, t_new, correction, kernel)
+            self.Y = new[: self._n_cable].reshape(-1, 4).copy()
+            self.X = new[self._n_cable :].copy()
+            self.time = t_new
+
         try:
-            self._advance(self.time, self.time + dt, correction, 0)
-        except CoupledSolverError:
-            self.Y, self.X, self.time, self._history = saved
-            raise
-        self.stats.steps += 1
-
-    def _advance(self, t_old: float, t_new: float, correction: Array, depth: int) -> None:
-        try:
-            Y, X = self._newton(t_old, t_new, correction)
-        except CoupledSolverError:
-            if depth >= self.sim.max_subdivisions:
-                raise
-            self.stats.subdivisions += 1
-            t_mid = 0.5 * (t_old + t_new)
-            self._advance(t_old, t_mid, correction, depth + 1)
-            self._advance(t_mid, t_new, correction, depth + 1)
-            return
-        self._history = [*self._history[-1:], (np.concatenate((self.Y.ravel(), self.X)), t_new - t_old)]
-        self.Y, self.X, self.time = Y, X, t_new
-
-    def _predict(self, dt: float) -> Array:
-        return extrapolate(np.concatenate((self.Y.ravel(), self.X)), self._history, dt)
-
-    def _newton(self, t_old: float, t_new: float, correction: Array) -> tuple[Array, Array]:
-        props, model, theta = self.props, self.model, self.sim.theta
-        dt = t_new - t_old
-        n = self._n_cable
-        old = OldLevel.build(self.Y, self._tether_environment(self.Y, t_old), props, theta)
-        wind_old, rho_old = self._hull_inputs(self.X, t_old)
-        force_old, _, _ = self._tether_force(self.Y[-1])
-        f_old = hull_derivative(self.X, wind_old, rho_old, force_old, model)
-        X_old = self.X
-
-        def evaluate(zv: Array) -> tuple[Array, tuple]:
-            Y, X = zv[:n].reshape(-1, 4), zv[n:]
-            env = self._tether_environment(Y, t_new)
-            _, v_ct = confluence_point(X, model)
-            velocity = v_ct + correction
-            R_cable, terms = residual_and_terms(Y, old, env, props, dt, theta, velocity)
-            wind, rho = self._hull_inputs(X, t_new)
-            force, tension, dtension = self._tether_force(Y[-1])
-            f_new = hull_derivative(X, wind, rho, force, model)
-            R_hull = (X - X_old) / dt - theta * f_new - (1.0 - theta) * f_old
-            return np.concatenate((R_cable, R_hull)), (env, terms, velocity, wind, rho, force, tension, dtension)
-
-        def jacobian(zv: Array, context: tuple) -> Array:
-            env, terms, velocity, wind, rho, force, tension, dtension = context
-            Y, X = zv[:n].reshape(-1, 4), zv[n:]
-            ab = np.zeros((BANDS[0] + BANDS[1] + 1, n + HULL_STATES))
-            shift = BANDS[1] - CABLE_BANDS[1]
-            cable_part = banded_jacobian(Y, old, env, props, dt, theta, velocity, terms)
-            ab[shift : shift + sum(CABLE_BANDS) + 1, :n] = cable_part
-
-            def put(row: int, col: int, value: float) -> None:
-                ab[BANDS[1] + row - col, col] += value
-
-            # top rows: u_top - v_CT . t_top = 0, v_top - v_CT . n_top = 0 (v_CT depends on the hull)
-            phi = Y[-1, PHI]
-            c, s = math.cos(phi), math.sin(phi)
-            _, jv = confluence_point_jacobian(X, model)
-            for k in range(HULL_STATES):
-                put(n - 2, n + k, -(c * jv[0, k] + s * jv[1, k]))
-                put(n - 1, n + k, -(-s * jv[0, k] + c * jv[1, k]))
-            # hull rows: I/dt - theta df/dX, and -theta df/dF dF/d(phi_top, eps_top)
-            jac = hull_jacobian(X, wind, rho, force, model)
-            dforce_dphi = tension * np.array([s, -c])
-            dforce_deps = -dtension * np.array([c, s])
-            for i in range(HULL_STATES):
-                for k in range(HULL_STATES):
-                    put(n + i, n + k, (1.0 / dt if i == k else 0.0) - theta * jac.state[i, k])
-                put(n + i, n - 2, -theta * float(jac.force[i] @ dforce_dphi))
-                put(n + i, n - 1, -theta * float(jac.force[i] @ dforce_deps))
-            return ab
-
-        r_scale = np.concatenate((residual_scale(props, dt), np.full(HULL_STATES, dt)))
-        try:
-            zv, iterations = newton_solve(
-                evaluate,
-                jacobian,
-                self._predict(dt),
-                r_scale,
-                self._update_scale,
-                BANDS,
-                NewtonSettings(self.sim.newton_tolerance, self.sim.newton_max_iterations),
-            )
-        except NewtonConvergenceError as failure:
+            advance_subdivided(leaf, self.time, self.time + dt, self.sim.max_subdivisions, self.stats)
+        except StepFailureError as failure:
+            self.Y, self.X, self.time, self._solver.history = saved
+            n = self._n_cable
             where = f"tether node {failure.index // 4}" if failure.index < n else f"hull state {failure.index - n}"
-            raise CoupledSolverError("coupled Newton iteration did not converge", t_new, where) from None
-        self.stats.newton_iterations += iterations
-        return zv[:n].reshape(-1, 4), zv[n:].copy()
+            raise CoupledSolverError("coupled Newton iteration did not converge", failure.time_s, where) from None
+        self.stats.steps += 1
 
     # -- observation --------------------------------------------------------------------------
     def telemetry(self) -> Telemetry:

@@ -1,0 +1,44 @@
+"""Compilation of the model's inner loops (numba), with its machine code cached on disk.
+
+The residual, the Jacobian, the banded factorisation and the Newton loop of the implicit step, the
+wind at the tether nodes and the hull's equations are written once, as plain scalar Python loops in
+their own modules (:mod:`tether_sim.cable`, :mod:`tether_sim.hull`, :mod:`tether_sim.wind`,
+:mod:`tether_sim.step`, ...), and decorated with :func:`compiled`. numba turns them into machine code
+the first time they run and keeps that code in ``__pycache__`` beside the sources (or in
+``NUMBA_CACHE_DIR``), so later processes load it instead of compiling again.
+
+Switching the JIT off, for debugging with pdb or coverage: ``TETHER_SIM_JIT=0`` (or numba's own
+``NUMBA_DISABLE_JIT=1``). The same functions then run as the plain Python they are written in:
+identical equations, much slower (a coupled step takes milliseconds instead of microseconds).
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable
+from typing import Any, TypeVar
+
+F = TypeVar("F", bound=Callable[..., Any])
+
+JIT_ENABLED = os.environ.get("TETHER_SIM_JIT", "1").strip().lower() not in ("0", "false", "no", "off")
+"""False when ``TETHER_SIM_JIT=0``: every :func:`compiled` function is left as plain Python."""
+
+if JIT_ENABLED:
+    import numba
+
+    def compiled(function: F) -> F:
+        """Compile ``function`` in nopython mode, caching the machine code on disk.
+
+        ``error_model='numpy'``: a division by zero gives inf/NaN as numpy does (the Newton loop
+        checks for non-finite values and fails cleanly) instead of raising inside compiled code.
+        """
+        return numba.njit(cache=True, error_model="numpy", nogil=True)(function)  # type: ignore[return-value]
+
+else:
+
+    def compiled(function: F) -> F:
+        """JIT off (``TETHER_SIM_JIT=0``): return ``function`` unchanged."""
+        return function
+
+
+__all__ = ["JIT_ENABLED", "compiled"]

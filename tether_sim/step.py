@@ -1,0 +1,456 @@
+"""One implicit step of the tether, alone or carrying the hull: residual, Jacobian and Newton, compiled.
+
+The unknowns of a step are the new level ``z = [Y_0 .. Y_{N-1}]`` (the tether alone, its top
+following a prescribed ground velocity) or ``z = [Y_0 .. Y_{N-1}, X]`` (the tether with the hull's
+six states, its top moving with the confluence point). The equations are assembled here from the
+physics of their own modules, each compiled once (:mod:`tether_sim.jit`):
+
+* the tether's anchor, box and top rows (:mod:`tether_sim.cable`, the module docstring there);
+* the hull rows, ``(X^{k+1} - X^k)/dt = theta f(X^{k+1}, F^{k+1}) + (1 - theta) f(X^k, F^k)``
+  with the tether's force ``F = -T(eps_top) (cos phi_top, sin phi_top)`` on the hull
+  (:mod:`tether_sim.hull`, :mod:`tether_sim.system` for the coupling's derivation);
+* the wind at every tether node and at the hull, and the air density, sampled at the positions of
+  the current Newton iterate (:mod:`tether_sim.wind`, :mod:`tether_sim.atmosphere`); their
+  dependence on position is left out of the Jacobian, which keeps it banded.
+
+Newton (:func:`implicit_step`): banded LU with partial pivoting (:mod:`tether_sim.newton`), a
+backtracking line search that halves the update until the scaled residual norm decreases (a full
+step can jump back and forth across the slack knee of the tension law), and convergence when the
+last full update and the residual *at the returned state* are both below ``sim.newton_tolerance``
+in scaled units (velocities in m/s, angles in rad, strain in units of 1e-3, hull states in SI).
+Everything runs in compiled code on preallocated work arrays (:class:`StepSolver`): no Python and
+no allocation inside a step. A step that fails is halved by :func:`advance_subdivided`, the one
+subdivision routine of the tether alone and the coupled system.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .atmosphere import density_at
+from .cable import (
+    C_DS,
+    C_MASS,
+    NODE_TERMS,
+    PHI,
+    STRAIN_SCALE,
+    T_DT,
+    T_T,
+    CableProperties,
+    U,
+    V,
+    box_rows_into,
+    cable_band_into,
+    environment_into,
+    node_terms_into,
+    old_level_rows,
+    positions_into,
+    residual_scale_into,
+    top_band_into,
+    top_rows,
+)
+from .hull import HullModel, confluence_jacobian_into, confluence_point_at, derivative_into, jacobian_into
+from .jit import compiled
+from .newton import all_finite, banded_lu, banded_lu_solve, scaled_max
+from .wind import WindKernel, winds_into
+
+Array = NDArray[np.float64]
+
+HULL_STATES = 6
+TETHER_BANDS = (5, 5)
+"""(lower, upper) bandwidths of the tether-alone Jacobian."""
+COUPLED_BANDS = (7, 7)
+"""(lower, upper) bandwidths of the coupled Jacobian: the top rows reach six columns into the hull
+block and the hull rows reach back to the top node's angle and strain."""
+
+# Slots of the per-iterate hull inputs kept for the Jacobian (StepSolver.hull_inputs).
+_WX, _WZ, _RHO, _FX, _FZ, _T_TOP, _DT_TOP, _VX, _VZ = range(9)
+
+
+@compiled
+def _evaluate(with_hull: bool, z: Array, Y_old: Array, X_old: Array, t_new: float, dt: float, velocity: Array,
+              c: Array, atmosphere: Array, h: Array, wind: WindKernel, theta: float, old_rows: Array, f_old: Array,
+              terms: Array, nodes: Array, hull_inputs: Array, f_new: Array, point: Array, R: Array) -> None:
+    """The residual of the step at the iterate ``z`` into ``R``; keeps what the Jacobian reuses.
+
+    ``velocity`` (m/s, ground): the prescribed top velocity (tether alone), or the drift correction
+    added to the confluence point's velocity (with the hull).
+    """
+    n_nodes = Y_old.shape[0]
+    n_cable = 4 * n_nodes
+    Y = z[:n_cable].reshape((n_nodes, 4))
+    positions_into(Y, c[C_DS], nodes[0], nodes[1])
+    environment_into(nodes[0], nodes[1], t_new, wind, atmosphere, nodes[2], nodes[3], nodes[4])
+    node_terms_into(Y, nodes[2], nodes[3], nodes[4], c, terms)
+    R[0] = Y[0, U]  # anchor: u_0 = 0
+    R[1] = Y[0, V]  # anchor: v_0 = 0
+    box_rows_into(Y, Y_old, terms, old_rows, c[C_MASS], c[C_DS], dt, theta, R, 2)
+    vx, vz = velocity[0], velocity[1]
+    if with_hull:
+        X = z[n_cable:]
+        _, _, ct_vx, ct_vz = confluence_point_at(h, X)
+        vx, vz = ct_vx + velocity[0], ct_vz + velocity[1]
+    hull_inputs[_VX], hull_inputs[_VZ] = vx, vz
+    R[n_cable - 2], R[n_cable - 1] = top_rows(Y, vx, vz)
+    if with_hull:
+        X = z[n_cable:]
+        point[0, 0], point[1, 0] = X[0], X[1]
+        winds_into(wind, point[0], point[1], t_new, -1, point[2], point[3])
+        wx, wz = point[2, 0], point[3, 0]
+        rho = density_at(atmosphere, X[1])
+        tension, d_tension = terms[n_nodes - 1, T_T], terms[n_nodes - 1, T_DT]
+        phi = Y[n_nodes - 1, PHI]
+        fx, fz = -tension * math.cos(phi), -tension * math.sin(phi)
+        hull_inputs[_WX], hull_inputs[_WZ], hull_inputs[_RHO] = wx, wz, rho
+        hull_inputs[_FX], hull_inputs[_FZ], hull_inputs[_T_TOP], hull_inputs[_DT_TOP] = fx, fz, tension, d_tension
+        derivative_into(h, X, wx, wz, rho, fx, fz, f_new)
+        for i in range(HULL_STATES):
+            R[n_cable + i] = (X[i] - X_old[i]) / dt - theta * f_new[i] - (1.0 - theta) * f_old[i]
+
+
+@compiled
+def _jacobian(with_hull: bool, z: Array, Y_old: Array, dt: float, theta: float, c: Array, h: Array, terms: Array,
+              hull_inputs: Array, ab: Array, kl: int, ku: int, js: Array, jf: Array, jw: Array, jp: Array,
+              jv: Array) -> None:
+    """The Jacobian at the iterate last passed to :func:`_evaluate`, into LU storage ``ab`` (cleared here)."""
+    n_nodes = Y_old.shape[0]
+    n_cable = 4 * n_nodes
+    Y = z[:n_cable].reshape((n_nodes, 4))
+    ab[:, :] = 0.0
+    diagonal = kl + ku
+    cable_band_into(Y, Y_old, terms, c[C_MASS], c[C_DS], dt, theta, ab, diagonal)
+    top_band_into(Y, hull_inputs[_VX], hull_inputs[_VZ], ab, diagonal)
+    if not with_hull:
+        return
+    X = z[n_cable:]
+    phi = Y[n_nodes - 1, PHI]
+    cs, sn = math.cos(phi), math.sin(phi)
+    # top rows: u_top - v_CT . t_top = 0, v_top - v_CT . n_top = 0 (v_CT depends on the hull)
+    confluence_jacobian_into(h, X, jp, jv)
+    for k in range(HULL_STATES):
+        col = n_cable + k
+        ab[diagonal + (n_cable - 2) - col, col] += -(cs * jv[0, k] + sn * jv[1, k])
+        ab[diagonal + (n_cable - 1) - col, col] += -(-sn * jv[0, k] + cs * jv[1, k])
+    # hull rows: I/dt - theta df/dX, and -theta df/dF dF/d(phi_top, eps_top)
+    jacobian_into(h, X, hull_inputs[_WX], hull_inputs[_WZ], hull_inputs[_RHO], hull_inputs[_FX], hull_inputs[_FZ],
+                  js, jf, jw)
+    tension, d_tension = hull_inputs[_T_TOP], hull_inputs[_DT_TOP]
+    dforce_dphi_x, dforce_dphi_z = tension * sn, -tension * cs
+    dforce_deps_x, dforce_deps_z = -d_tension * cs, -d_tension * sn
+    for i in range(HULL_STATES):
+        row = n_cable + i
+        for k in range(HULL_STATES):
+            ab[diagonal + i - k, n_cable + k] += (1.0 / dt if i == k else 0.0) - theta * js[i, k]
+        by_phi = jf[i, 0] * dforce_dphi_x + jf[i, 1] * dforce_dphi_z
+        by_eps = jf[i, 0] * dforce_deps_x + jf[i, 1] * dforce_deps_z
+        ab[diagonal + row - (n_cable - 2), n_cable - 2] += -theta * by_phi
+        ab[diagonal + row - (n_cable - 1), n_cable - 1] += -theta * by_eps
+
+
+@compiled
+def _squared_norm(values: Array, weights: Array) -> float:
+    total = 0.0
+    for i in range(values.size):
+        v = values[i] * weights[i]
+        total += v * v
+    return total
+
+
+CHORD_CONTRACTION = 0.2
+"""A Newton iteration that reuses the factors of the step's first Jacobian (a chord step) is taken
+only if it cuts the scaled residual norm at least this much; otherwise the Jacobian is rebuilt at the
+current iterate and the iteration repeated as full Newton. After a full Newton step from the
+predictor the chord step is as good as a fresh one (the Jacobian moved by the predictor's error,
+O(dt^3)), so a step costs one factorisation and two iterations; 0.2 catches the steps where it is
+not (a slack knee, a gust front)."""
+
+
+@compiled
+def _factor(with_hull: bool, z: Array, Y_old: Array, X_old: Array, t_new: float, dt: float, velocity: Array,
+            c: Array, atmosphere: Array, h: Array, wind: WindKernel, theta: float, kl: int, ku: int, work: tuple,
+            ) -> bool:
+    """Evaluate at ``z`` (for the Jacobian's context), build the Jacobian there and factor it; False if singular."""
+    (_, _, R, _, _, _, _, ab, pivots, terms, nodes, old_rows, _, f_old, f_new, hull_inputs, js, jf, jw, jp, jv,
+     point) = work
+    _evaluate(with_hull, z, Y_old, X_old, t_new, dt, velocity, c, atmosphere, h, wind, theta, old_rows, f_old,
+              terms, nodes, hull_inputs, f_new, point, R)
+    _jacobian(with_hull, z, Y_old, dt, theta, c, h, terms, hull_inputs, ab, kl, ku, js, jf, jw, jp, jv)
+    return all_finite(ab) and banded_lu(ab, kl, ku, pivots)
+
+
+@compiled
+def implicit_step(with_hull: bool, Y_old: Array, X_old: Array, t_old: float, t_new: float, guess: Array,
+                  velocity: Array, c: Array, atmosphere: Array, h: Array, wind: WindKernel, theta: float,
+                  tolerance: float, max_iterations: int, line_search_halvings: int, kl: int, ku: int,
+                  work: tuple) -> tuple[bool, int, int]:
+    """Solve one step from the old level ``(Y_old, X_old)`` at ``t_old`` to ``t_new`` (s), from ``guess``.
+
+    Returns ``(converged, Newton iterations, worst row)``; the new level is in ``work[0]``. ``work``:
+    the arrays of :class:`StepSolver`. The old level's share of the equations is computed once, with
+    the wind and density at the old positions and time.
+
+    Newton builds the Jacobian at the predictor and takes a full step with the backtracking line
+    search; later iterations reuse its LU factors while they contract the residual by
+    :data:`CHORD_CONTRACTION` or better (chord steps), otherwise the Jacobian is rebuilt at the current
+    iterate. Convergence is tested the same way either way: the last update and the residual at the
+    returned state both below ``tolerance`` (scaled).
+    """
+    (z, trial, R, R_trial, update, residual_weights, update_weights, ab, pivots, terms, nodes, old_rows, scratch,
+     f_old, f_new, hull_inputs, _, _, _, _, _, point) = work
+    dt = t_new - t_old
+    n_nodes = Y_old.shape[0]
+    n_cable = 4 * n_nodes
+    # the old level: box rows' share and, with the hull, f(X^k, F^k)
+    positions_into(Y_old, c[C_DS], nodes[0], nodes[1])
+    environment_into(nodes[0], nodes[1], t_old, wind, atmosphere, nodes[2], nodes[3], nodes[4])
+    node_terms_into(Y_old, nodes[2], nodes[3], nodes[4], c, terms)
+    old_level_rows(Y_old, terms, c[C_DS], theta, old_rows, scratch)
+    if with_hull:
+        point[0, 0], point[1, 0] = X_old[0], X_old[1]
+        winds_into(wind, point[0], point[1], t_old, -1, point[2], point[3])
+        wx, wz = point[2, 0], point[3, 0]
+        rho = density_at(atmosphere, X_old[1])
+        tension = terms[n_nodes - 1, T_T]
+        phi = Y_old[n_nodes - 1, PHI]
+        derivative_into(h, X_old, wx, wz, rho, -tension * math.cos(phi), -tension * math.sin(phi), f_old)
+    # scales of the rows and unknowns
+    residual_scale_into(c[C_MASS], dt, residual_weights[:n_cable])
+    for j in range(n_nodes):
+        update_weights[4 * j] = update_weights[4 * j + 1] = update_weights[4 * j + 2] = 1.0
+        update_weights[4 * j + 3] = 1.0 / STRAIN_SCALE
+    for i in range(n_cable, z.size):
+        residual_weights[i] = dt
+        update_weights[i] = 1.0
+    z[:] = guess
+    if not _factor(with_hull, z, Y_old, X_old, t_new, dt, velocity, c, atmosphere, h, wind, theta, kl, ku, work):
+        return False, 0, scaled_max(R, residual_weights)[1]
+    fresh = True  # the factors are those of the Jacobian at the current iterate
+    r_max, worst = scaled_max(R, residual_weights)
+    iterations = 0
+    while iterations < max_iterations:
+        if not np.isfinite(r_max):
+            break
+        for i in range(z.size):
+            update[i] = -R[i]
+        banded_lu_solve(ab, kl, ku, pivots, update)
+        iterations += 1
+        norm = _squared_norm(R, residual_weights)
+        u_max, _ = scaled_max(update, update_weights)
+        if not fresh:
+            # chord step: take it in full if it contracts well enough, else rebuild the Jacobian here
+            if np.isfinite(u_max):
+                for i in range(z.size):
+                    trial[i] = z[i] + update[i]
+                _evaluate(with_hull, trial, Y_old, X_old, t_new, dt, velocity, c, atmosphere, h, wind, theta,
+                          old_rows, f_old, terms, nodes, hull_inputs, f_new, point, R_trial)
+                t_max, t_worst = scaled_max(R_trial, residual_weights)
+                if np.isfinite(t_max) and (
+                    t_max <= tolerance
+                    or _squared_norm(R_trial, residual_weights) <= CHORD_CONTRACTION * CHORD_CONTRACTION * norm
+                ):
+                    z[:] = trial
+                    R[:] = R_trial
+                    r_max, worst = t_max, t_worst
+                    if u_max <= tolerance and r_max <= tolerance:
+                        return True, iterations, worst
+                    continue
+            if not _factor(with_hull, z, Y_old, X_old, t_new, dt, velocity, c, atmosphere, h, wind, theta, kl, ku,
+                           work):
+                break
+            fresh = True
+            continue
+        if not np.isfinite(u_max):
+            break
+        # full Newton step with a backtracking line search
+        step = 1.0
+        t_max, t_worst = np.inf, 0
+        for _ in range(line_search_halvings):
+            for i in range(z.size):
+                trial[i] = z[i] + step * update[i]
+            _evaluate(with_hull, trial, Y_old, X_old, t_new, dt, velocity, c, atmosphere, h, wind, theta, old_rows,
+                      f_old, terms, nodes, hull_inputs, f_new, point, R_trial)
+            t_max, t_worst = scaled_max(R_trial, residual_weights)
+            if np.isfinite(t_max) and (
+                t_max <= tolerance or _squared_norm(R_trial, residual_weights) < (1.0 - 1e-4 * step) * norm
+            ):
+                break
+            step *= 0.5
+        z[:] = trial
+        R[:] = R_trial
+        r_max, worst = t_max, t_worst
+        fresh = False  # the factors now belong to the previous iterate
+        if step == 1.0 and u_max <= tolerance and r_max <= tolerance:
+            return True, iterations, worst
+    if np.isfinite(r_max):
+        worst = scaled_max(R, residual_weights)[1]
+    return False, iterations, worst
+
+
+@compiled
+def predict_into(current: Array, previous: Array, step_previous: float, earlier: Array, step_earlier: float,
+                 levels: int, dt: float, out: Array) -> None:
+    """Newton's first guess for the level ``dt`` ahead: the polynomial through the last levels.
+
+    ``levels`` = 1: the current state; 2: linear through ``previous`` (``step_previous`` before
+    ``current``); 3: quadratic through ``earlier`` (``step_earlier`` before ``previous``) as well. A
+    quadratic guess errs by O(dt^3), which saves a Newton iteration per step against the linear one
+    on smooth motion.
+    """
+    if levels <= 1:
+        out[:] = current
+        return
+    if levels == 2:
+        ratio = dt / step_previous
+        for i in range(current.size):
+            out[i] = current[i] + ratio * (current[i] - previous[i])
+        return
+    # Lagrange interpolation through (t=-h1-h0, y0), (-h1, y1), (0, current), evaluated at t = dt
+    t0, t1 = -step_previous - step_earlier, -step_previous
+    l0 = (dt - t1) * dt / ((t0 - t1) * t0)
+    l1 = (dt - t0) * dt / ((t1 - t0) * t1)
+    l2 = (dt - t0) * (dt - t1) / (t0 * t1)
+    for i in range(current.size):
+        out[i] = l0 * earlier[i] + l1 * previous[i] + l2 * current[i]
+
+
+class StepFailureError(RuntimeError):
+    """Newton did not converge on one (sub)step; ``index`` is the unknown with the largest scaled residual."""
+
+    def __init__(self, time_s: float, index: int) -> None:
+        super().__init__(f"Newton iteration did not converge (t = {time_s:.6g} s, unknown {index})")
+        self.time_s = time_s
+        self.index = index
+
+
+@dataclass
+class StepStats:
+    """Solver statistics accumulated over a run."""
+
+    steps: int = 0
+    newton_iterations: int = 0
+    subdivisions: int = 0
+
+
+class StepSolver:
+    """The work space of :func:`implicit_step` for one tether (and hull), and the predictor's history.
+
+    ``model`` None: the tether alone. Holds the last two accepted levels and the steps between them,
+    for :func:`predict_into`; :meth:`forget` drops them (a new state that is not on the trajectory).
+    """
+
+    def __init__(self, props: CableProperties, theta: float, tolerance: float, max_iterations: int,
+                 model: HullModel | None = None, line_search_halvings: int = 12) -> None:
+        nodes = props.nodes
+        self.with_hull = model is not None
+        self.size = 4 * nodes + (HULL_STATES if self.with_hull else 0)
+        self.kl, self.ku = COUPLED_BANDS if self.with_hull else TETHER_BANDS
+        self.constants = props.constants()
+        self.atmosphere = props.atmosphere_constants()
+        self.hull = model.constants() if model is not None else np.zeros(25)
+        self.theta = float(theta)
+        self.tolerance = float(tolerance)
+        self.max_iterations = int(max_iterations)
+        self.line_search_halvings = int(line_search_halvings)
+        n = self.size
+        self.solution = np.zeros(n)
+        self._trial, self._R, self._R_trial, self._update = (np.zeros(n) for _ in range(4))
+        self._residual_weights, self._update_weights = np.zeros(n), np.zeros(n)
+        self._ab = np.zeros((2 * self.kl + self.ku + 1, n))
+        self._pivots = np.zeros(n, dtype=np.int64)
+        self._terms = np.zeros((nodes, NODE_TERMS))
+        self._nodes = np.zeros((5, nodes))
+        self._old_rows = np.zeros((nodes - 1, 4))
+        self._scratch = np.zeros(4 * (nodes - 1))
+        self._f_old, self._f_new = np.zeros(HULL_STATES), np.zeros(HULL_STATES)
+        self._hull_inputs = np.zeros(9)
+        self._js, self._jf, self._jw = np.zeros((6, 6)), np.zeros((6, 2)), np.zeros((6, 2))
+        self._jp, self._jv = np.zeros((2, 6)), np.zeros((2, 6))
+        self._no_hull = np.zeros(HULL_STATES)
+        self._point = np.zeros((4, 1))  # the hull's position and its wind, for winds_into
+        self._guess = np.zeros(n)
+        self.work = (
+            self.solution, self._trial, self._R, self._R_trial, self._update, self._residual_weights,
+            self._update_weights, self._ab, self._pivots, self._terms, self._nodes, self._old_rows, self._scratch,
+            self._f_old, self._f_new, self._hull_inputs, self._js, self._jf, self._jw, self._jp, self._jv,
+            self._point,
+        )
+        self._history: list[tuple[Array, float]] = []  # (level, step that led from it to the next), oldest first
+        self.stats = StepStats()
+
+    def forget(self) -> None:
+        """Drop the predictor's history (the state was replaced)."""
+        self._history = []
+
+    @property
+    def history(self) -> list[tuple[Array, float]]:
+        return list(self._history)
+
+    @history.setter
+    def history(self, value: list[tuple[Array, float]]) -> None:
+        self._history = list(value)
+
+    def solve(self, current: Array, t_old: float, t_new: float, velocity: Array, wind: WindKernel) -> Array:
+        """One step from ``current`` (the flat level ``[Y, X]``) at ``t_old`` to ``t_new`` (s); returns the new level.
+
+        ``velocity``: see :func:`_evaluate`. Raises :class:`StepFailureError`; on success the history
+        advances (the caller commits the returned level, a view of :attr:`solution`: copy it to keep it).
+        """
+        dt = t_new - t_old
+        history = self._history
+        levels = 1 + len(history)
+        previous, step_previous = history[-1] if history else (current, 1.0)
+        earlier, step_earlier = history[-2] if len(history) > 1 else (current, 1.0)
+        predict_into(current, previous, step_previous, earlier, step_earlier, levels, dt, self._guess)
+        n_cable = self.size - (HULL_STATES if self.with_hull else 0)
+        Y_old = current[:n_cable].reshape(-1, 4)
+        X_old = current[n_cable:] if self.with_hull else self._no_hull
+        converged, iterations, worst = implicit_step(
+            self.with_hull, Y_old, X_old, float(t_old), float(t_new), self._guess, velocity, self.constants,
+            self.atmosphere, self.hull, wind, self.theta, self.tolerance, self.max_iterations,
+            self.line_search_halvings, self.kl, self.ku, self.work,
+        )
+        self.stats.newton_iterations += int(iterations)
+        if not converged:
+            raise StepFailureError(float(t_new), int(worst))
+        self._history = [*history[-1:], (current.copy(), dt)]
+        return self.solution
+
+
+def advance_subdivided(leaf: Callable[[float, float], None], t_old: float, t_new: float, max_subdivisions: int,
+                       stats: StepStats) -> None:
+    """Take the step ``t_old -> t_new`` with ``leaf(a, b)``; on :class:`StepFailureError` halve it, recursively.
+
+    A step may be halved ``max_subdivisions`` times deep before the failure is passed on; the caller
+    restores its state then. The one subdivision routine of the tether alone and the coupled system.
+    """
+
+    def take(a: float, b: float, depth: int) -> None:
+        try:
+            leaf(a, b)
+        except StepFailureError:
+            if depth >= max_subdivisions:
+                raise
+            stats.subdivisions += 1
+            middle = 0.5 * (a + b)
+            take(a, middle, depth + 1)
+            take(middle, b, depth + 1)
+
+    take(t_old, t_new, 0)
+
+
+__all__ = [
+    "COUPLED_BANDS",
+    "HULL_STATES",
+    "TETHER_BANDS",
+    "StepFailureError",
+    "StepSolver",
+    "StepStats",
+    "advance_subdivided",
+    "implicit_step",
+    "predict_into",
+]
