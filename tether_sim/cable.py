@@ -62,6 +62,7 @@ from .params import AtmosphereParams, Params
 from .wind import SteadyWind, WindKernel, winds_into
 
 if TYPE_CHECKING:
+    from .step import StepSolver
     from .wind import WindModel
 
 Array = NDArray[np.float64]
@@ -662,13 +663,32 @@ class Tether:
             raise ValueError("initial tether state contains non-finite values")
         self.sim = params.sim
         self.wind = wind if wind is not None else SteadyWind(0.0, 0.0)
-        self.Y = np.array(Y0, dtype=float)
+        self._state = np.array(Y0, dtype=float).ravel()  # the flat level the compiled step advances
         self.time = float(time)
         self.top_gap = np.zeros(2)
         self._solver = StepSolver(self.props, self.sim.theta, self.sim.newton_tolerance,
                                   self.sim.newton_max_iterations)
         self.stats = self._solver.stats
         self._velocity = np.zeros(2)
+
+    @property
+    def state(self) -> Array:
+        """The flat level ``[Y_0 .. Y_{N-1}]`` the compiled step advances (a view)."""
+        return self._state
+
+    @property
+    def solver(self) -> StepSolver:
+        """The step's work space and predictor history (:class:`tether_sim.step.StepSolver`)."""
+        return self._solver
+
+    @property
+    def Y(self) -> Array:
+        """The state (N x 4, a view: changing it changes the tether)."""
+        return self._state.reshape(-1, 4)
+
+    @Y.setter
+    def Y(self, value: Array) -> None:
+        self._state[:] = np.asarray(value, dtype=float).ravel()
 
     # -- observation ---------------------------------------------------------------------
     def positions(self) -> tuple[Array, Array]:
@@ -715,18 +735,18 @@ class Tether:
             self.top_gap = np.asarray(top_target(self.time), float) - np.array([x[-1], z[-1]])
             correction = self.top_gap / self.sim.position_correction_time
         kernel = self.wind.kernel()
-        saved = (self.Y.copy(), self.time, self._solver.history)
+        saved = (self._state.copy(), self.time, self._solver.saved_history())
 
         def leaf(t_old: float, t_end: float) -> None:
             self._velocity[:] = np.asarray(top_velocity(t_end), float) + correction
-            new = self._solver.solve(self.Y.ravel(), t_old, t_end, self._velocity, kernel)
-            self.Y = new.reshape(-1, 4).copy()
+            self._solver.advance(self._state, t_old, t_end, self._velocity, kernel)
             self.time = t_end
 
         try:
             advance_subdivided(leaf, self.time, t_new, self.sim.max_subdivisions, self.stats)
         except StepFailureError as failure:
-            self.Y, self.time, self._solver.history = saved
+            self._state[:], self.time = saved[0], saved[1]
+            self._solver.restore_history(saved[2])
             node = min(failure.index // 4, self.props.nodes - 1)
             raise CableSolverError("box-scheme Newton iteration did not converge", failure.time_s, node) from None
         self.stats.steps += 1

@@ -32,7 +32,7 @@ if JIT_ENABLED:
         ``error_model='numpy'``: a division by zero gives inf/NaN as numpy does (the Newton loop
         checks for non-finite values and fails cleanly) instead of raising inside compiled code.
         """
-        return numba.njit(cache=True, error_model="numpy", nogil=True)(function)  # type: ignore[return-value]
+        return numba.njit(cache=True, error_model="numpy", nogil=True, fastmath={"nsz", "arcp", "contract", "reassoc"})(function)  # type: ignore[return-value]
 
 else:
 

@@ -13,14 +13,31 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from .cable import CableProperties, Tether, uniform_wind
+from .cable import (
+    C_DS,
+    C_EA,
+    C_FLOOR,
+    C_SLACK,
+    EPS,
+    CableProperties,
+    Tether,
+    constitutive_at,
+    positions_into,
+    uniform_wind,
+)
+from .jit import compiled
 from .params import Params
 from .statics import StaticShape, static_between
+from .step import SolverSpec, advance_level
+from .wind import WindKernel
 
 Array = NDArray[np.float64]
 
 SAMPLE_INTERVAL_S = 0.01
 """Statistics of a run are taken on this time grid (or on every step, if the step is shorter)."""
+
+PROGRESS_STEPS = 2000
+"""Steps taken in compiled code between two progress reports."""
 
 
 @dataclass(frozen=True)
@@ -43,15 +60,84 @@ class PrescribedMotion:
             raise ValueError(f"motion period {self.period!r} s: expected a number in (0, 1e5]")
 
     def displacement(self, t: float) -> Array:
-        out = np.zeros(2)
-        out[self.axis] = self.amplitude * math.sin(2.0 * math.pi * t / self.period)
-        return out
+        """Displacement (m, ground frame) of the top point from its rest position at time ``t`` (s)."""
+        dx, dz, _, _ = motion_at(self.axis, self.amplitude, self.period, float(t))
+        return np.array([dx, dz])
 
     def velocity(self, t: float) -> Array:
-        omega = 2.0 * math.pi / self.period
-        out = np.zeros(2)
-        out[self.axis] = self.amplitude * omega * math.cos(omega * t)
-        return out
+        """Velocity (m/s, ground frame) of the top point at time ``t`` (s)."""
+        _, _, vx, vz = motion_at(self.axis, self.amplitude, self.period, float(t))
+        return np.array([vx, vz])
+
+
+@compiled
+def motion_at(axis: int, amplitude: float, period: float, t: float) -> tuple[float, float, float, float]:
+    """``(dx, dz, vx, vz)``: displacement (m) and velocity (m/s) of :class:`PrescribedMotion` at ``t`` (s)."""
+    omega = 2.0 * math.pi / period
+    displacement = amplitude * math.sin(2.0 * math.pi * t / period)
+    velocity = amplitude * omega * math.cos(omega * t)
+    if axis == 0:
+        return displacement, 0.0, velocity, 0.0
+    return 0.0, displacement, 0.0, velocity
+
+
+@compiled
+def _observe(state: Array, cable: Array, motion: Array, origin: Array, t: float, x: Array, z: Array,
+             out: Array) -> None:
+    """What the run records at one level: ``out = [T_top (N), T_ground (N), |top - prescribed point| (m)]``."""
+    Y = state.reshape((state.size // 4, 4))
+    positions_into(Y, cable[C_DS], x, z)
+    top = Y.shape[0] - 1
+    out[0] = constitutive_at(Y[top, EPS], cable[C_EA], cable[C_FLOOR], cable[C_SLACK])[0]
+    out[1] = constitutive_at(Y[0, EPS], cable[C_EA], cable[C_FLOOR], cable[C_SLACK])[0]
+    dx, dz, _, _ = motion_at(int(motion[0]), motion[1], motion[2], t)
+    out[2] = math.hypot(origin[0] + dx - x[top], origin[1] + dz - z[top])
+
+
+@compiled
+def _take_samples(t_previous: float, previous: Array, t_now: float, now: Array, sample_times: Array,
+                  next_sample: NDArray[np.int64], samples: Array) -> None:
+    """Every sample time at or before ``t_now`` (s), interpolated linearly between the two levels."""
+    span = t_now - t_previous
+    while next_sample[0] < sample_times.size and sample_times[next_sample[0]] <= t_now + 1e-9:
+        k = next_sample[0]
+        weight = 1.0 if span <= 0.0 else (sample_times[k] - t_previous) / span
+        for i in range(previous.size):
+            samples[i, k] = previous[i] + weight * (now[i] - previous[i])
+        next_sample[0] += 1
+
+
+@compiled
+def _run_motion(spec: SolverSpec, work: tuple, history: tuple, state: Array, time: Array, step_ends: Array,
+                first: int, last: int, motion: Array, origin: Array, correction_time: float, wind: WindKernel,
+                x: Array, z: Array, velocity: Array, previous: Array, now: Array, sample_times: Array,
+                next_sample: NDArray[np.int64], samples: Array, iterations: NDArray[np.int64]) -> int:
+    """Steps ``first .. last - 1`` of a prescribed-motion run, sampling as they go; returns the step reached.
+
+    Each step: the drift correction from the gap at the old level (as :meth:`Tether.step` does),
+    :func:`tether_sim.step.advance_level`, then :func:`_take_samples`. A step that does not
+    converge is returned (its index) for the caller to subdivide.
+    """
+    axis = int(motion[0])
+    for k in range(first, last):
+        t_old, t_new = time[0], step_ends[k]
+        Y = state.reshape((state.size // 4, 4))
+        positions_into(Y, spec.cable[C_DS], x, z)
+        top = Y.shape[0] - 1
+        dx, dz, _, _ = motion_at(axis, motion[1], motion[2], t_old)
+        correction_x = (origin[0] + dx - x[top]) / correction_time
+        correction_z = (origin[1] + dz - z[top]) / correction_time
+        _, _, vx, vz = motion_at(axis, motion[1], motion[2], t_new)
+        velocity[0], velocity[1] = vx + correction_x, vz + correction_z
+        converged, taken, _ = advance_level(spec, work, history, state, t_old, t_new, velocity, wind)
+        iterations[0] += taken
+        if not converged:
+            return k
+        time[0] = t_new
+        _observe(state, spec.cable, motion, origin, t_new, x, z, now)
+        _take_samples(t_old, previous, t_new, now, sample_times, next_sample, samples)
+        previous[:] = now
+    return last
 
 
 @dataclass(frozen=True)
@@ -128,38 +214,46 @@ def run_prescribed_motion(
     sample_dt = min(SAMPLE_INTERVAL_S, dt)
     n_samples = math.floor(duration / sample_dt + 1e-9) + 1
     sample_times = np.arange(n_samples) * sample_dt
-    tension_top = np.empty(n_samples)
-    tension_ground = np.empty(n_samples)
-    errors = np.empty(n_samples)
-
-    def observe() -> tuple[float, float, float]:
-        T = tether.tensions()
-        x, z = tether.positions()
-        gap = float(np.hypot(*(target(tether.time) - np.array([x[-1], z[-1]]))))
-        return float(T[-1]), float(T[0]), gap
-
+    samples = np.empty((3, n_samples))  # tension top, tension ground, top position error
     # step k ends at exactly k dt (the last step shortened to land on the duration), so no
     # round-off sliver of a step is ever taken
     n_steps = max(1, math.ceil(duration / dt - 1e-9))
     step_ends = np.minimum(np.arange(1, n_steps + 1) * dt, duration)
-    previous_time = tether.time
-    previous = observe()
-    sample = 0
-    for k in range(n_steps + 1):
-        current = observe() if tether.time > previous_time else previous
-        # take every sample at or before the current time, interpolating between two levels
-        while sample < n_samples and sample_times[sample] <= tether.time + 1e-9:
-            span = tether.time - previous_time
-            weight = 1.0 if span <= 0.0 else (sample_times[sample] - previous_time) / span
-            values = [p + weight * (c - p) for p, c in zip(previous, current, strict=True)]
-            tension_top[sample], tension_ground[sample], errors[sample] = values
-            sample += 1
-        if k == n_steps:
-            break
-        previous_time, previous = tether.time, current
-        tether.step(float(step_ends[k]) - tether.time, motion.velocity, target)
+    motion_array = np.array([motion.axis, motion.amplitude, motion.period], dtype=float)
+    solver = tether.solver
+    kernel = wind.kernel()
+    x, z, velocity = np.empty(props.nodes), np.empty(props.nodes), np.empty(2)
+    previous, now = np.empty(3), np.empty(3)
+    time_now = np.array([tether.time])
+    next_sample = np.zeros(1, dtype=np.int64)
+    iterations = np.zeros(1, dtype=np.int64)
+    state = tether.state
+    _observe(state, props.constants(), motion_array, origin, tether.time, x, z, previous)
+    _take_samples(tether.time, previous, tether.time, previous, sample_times, next_sample, samples)
+    k = 0
+    while k < n_steps:
+        # compiled runs of up to PROGRESS_STEPS steps; Python only between them and for a step to subdivide
+        last = min(k + PROGRESS_STEPS, n_steps)
+        reached = _run_motion(
+            solver.spec, solver.work, solver.history, state, time_now, step_ends, k, last, motion_array, origin,
+            params.sim.position_correction_time, kernel, x, z, velocity, previous, now, sample_times, next_sample,
+            samples, iterations,
+        )
+        tether.stats.steps += reached - k
+        tether.time = float(time_now[0])
+        k = reached
+        if k < last:  # step k did not converge in one go: Tether.step halves it (or raises)
+            t_old = tether.time
+            tether.step(float(step_ends[k]) - t_old, motion.velocity, target)
+            time_now[0] = tether.time
+            _observe(state, props.constants(), motion_array, origin, tether.time, x, z, now)
+            _take_samples(t_old, previous, tether.time, now, sample_times, next_sample, samples)
+            previous[:] = now
+            k += 1
         if progress is not None:
             progress(tether.time / duration)
+    tether.stats.newton_iterations += int(iterations[0])
+    tension_top, tension_ground, errors = samples
     return MotionResult(
         static=static,
         time_s=sample_times,

@@ -28,6 +28,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -54,7 +55,14 @@ from .cable import (
     top_band_into,
     top_rows,
 )
-from .hull import HullModel, confluence_jacobian_into, confluence_point_at, derivative_into, jacobian_into
+from .hull import (
+    HULL_CONSTANTS,
+    HullModel,
+    confluence_jacobian_into,
+    confluence_point_at,
+    derivative_into,
+    jacobian_into,
+)
 from .jit import compiled
 from .newton import all_finite, banded_lu, banded_lu_solve, scaled_max
 from .wind import WindKernel, winds_into
@@ -336,6 +344,49 @@ class StepStats:
     subdivisions: int = 0
 
 
+class SolverSpec(NamedTuple):
+    """The constants of one implicit step, for compiled code (:class:`StepSolver` builds it)."""
+
+    with_hull: bool
+    cable: Array  # CableProperties.constants()
+    atmosphere: Array  # CableProperties.atmosphere_constants()
+    hull: Array  # HullModel.constants(), or zeros for the tether alone
+    theta: float
+    tolerance: float
+    max_iterations: int
+    line_search_halvings: int
+    kl: int
+    ku: int
+
+
+@compiled
+def advance_level(spec: SolverSpec, work: tuple, history: tuple, current: Array, t_old: float, t_new: float,
+                  velocity: Array, wind: WindKernel) -> tuple[bool, int, int]:
+    """Advance the flat level ``current = [Y, X]`` from ``t_old`` to ``t_new`` (s) in place; the predictor's
+    ``history`` = ``(levels (2, n), steps (2,), count (1,), guess (n,))`` moves on with it.
+
+    Returns ``(converged, Newton iterations, worst unknown)``; on failure nothing changes.
+    """
+    levels, steps, count, guess = history
+    dt = t_new - t_old
+    predict_into(current, levels[1], steps[1], levels[0], steps[0], 1 + count[0], dt, guess)
+    n_cable = current.size - (HULL_STATES if spec.with_hull else 0)
+    Y_old = current[:n_cable].reshape((n_cable // 4, 4))
+    X_old = current[n_cable:]
+    converged, iterations, worst = implicit_step(
+        spec.with_hull, Y_old, X_old, t_old, t_new, guess, velocity, spec.cable, spec.atmosphere, spec.hull, wind,
+        spec.theta, spec.tolerance, spec.max_iterations, spec.line_search_halvings, spec.kl, spec.ku, work,
+    )
+    if converged:
+        levels[0, :] = levels[1, :]
+        steps[0] = steps[1]
+        levels[1, :] = current
+        steps[1] = dt
+        count[0] = min(count[0] + 1, 2)
+        current[:] = work[0]
+    return converged, iterations, worst
+
+
 class StepSolver:
     """The work space of :func:`implicit_step` for one tether (and hull), and the predictor's history.
 
@@ -346,79 +397,52 @@ class StepSolver:
     def __init__(self, props: CableProperties, theta: float, tolerance: float, max_iterations: int,
                  model: HullModel | None = None, line_search_halvings: int = 12) -> None:
         nodes = props.nodes
-        self.with_hull = model is not None
-        self.size = 4 * nodes + (HULL_STATES if self.with_hull else 0)
-        self.kl, self.ku = COUPLED_BANDS if self.with_hull else TETHER_BANDS
-        self.constants = props.constants()
-        self.atmosphere = props.atmosphere_constants()
-        self.hull = model.constants() if model is not None else np.zeros(25)
-        self.theta = float(theta)
-        self.tolerance = float(tolerance)
-        self.max_iterations = int(max_iterations)
-        self.line_search_halvings = int(line_search_halvings)
-        n = self.size
-        self.solution = np.zeros(n)
-        self._trial, self._R, self._R_trial, self._update = (np.zeros(n) for _ in range(4))
-        self._residual_weights, self._update_weights = np.zeros(n), np.zeros(n)
-        self._ab = np.zeros((2 * self.kl + self.ku + 1, n))
-        self._pivots = np.zeros(n, dtype=np.int64)
-        self._terms = np.zeros((nodes, NODE_TERMS))
-        self._nodes = np.zeros((5, nodes))
-        self._old_rows = np.zeros((nodes - 1, 4))
-        self._scratch = np.zeros(4 * (nodes - 1))
-        self._f_old, self._f_new = np.zeros(HULL_STATES), np.zeros(HULL_STATES)
-        self._hull_inputs = np.zeros(9)
-        self._js, self._jf, self._jw = np.zeros((6, 6)), np.zeros((6, 2)), np.zeros((6, 2))
-        self._jp, self._jv = np.zeros((2, 6)), np.zeros((2, 6))
-        self._no_hull = np.zeros(HULL_STATES)
-        self._point = np.zeros((4, 1))  # the hull's position and its wind, for winds_into
-        self._guess = np.zeros(n)
-        self.work = (
-            self.solution, self._trial, self._R, self._R_trial, self._update, self._residual_weights,
-            self._update_weights, self._ab, self._pivots, self._terms, self._nodes, self._old_rows, self._scratch,
-            self._f_old, self._f_new, self._hull_inputs, self._js, self._jf, self._jw, self._jp, self._jv,
-            self._point,
+        with_hull = model is not None
+        self.size = n = 4 * nodes + (HULL_STATES if with_hull else 0)
+        kl, ku = COUPLED_BANDS if with_hull else TETHER_BANDS
+        self.spec = SolverSpec(
+            with_hull, props.constants(), props.atmosphere_constants(),
+            model.constants() if model is not None else np.zeros(HULL_CONSTANTS), float(theta), float(tolerance),
+            int(max_iterations), int(line_search_halvings), kl, ku,
         )
-        self._history: list[tuple[Array, float]] = []  # (level, step that led from it to the next), oldest first
+        self.work = (
+            np.zeros(n),  # the new level
+            np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n),  # trial, R, R_trial, update
+            np.zeros(n), np.zeros(n),  # residual and update weights
+            np.zeros((2 * kl + ku + 1, n)), np.zeros(n, dtype=np.int64),  # LU storage and pivots
+            np.zeros((nodes, NODE_TERMS)), np.zeros((5, nodes)),  # node terms; x, z, density, wind at the nodes
+            np.zeros((nodes - 1, 4)), np.zeros(4 * (nodes - 1)),  # old level's rows, scratch
+            np.zeros(HULL_STATES), np.zeros(HULL_STATES), np.zeros(9),  # f_old, f_new, hull inputs
+            np.zeros((6, 6)), np.zeros((6, 2)), np.zeros((6, 2)), np.zeros((2, 6)), np.zeros((2, 6)),  # Jacobians
+            np.zeros((4, 1)),  # the hull's position and its wind, for winds_into
+        )
+        self.history = (np.zeros((2, n)), np.zeros(2), np.zeros(1, dtype=np.int64), np.zeros(n))
         self.stats = StepStats()
 
     def forget(self) -> None:
         """Drop the predictor's history (the state was replaced)."""
-        self._history = []
+        self.history[2][0] = 0
 
-    @property
-    def history(self) -> list[tuple[Array, float]]:
-        return list(self._history)
+    def saved_history(self) -> tuple[Array, Array, int]:
+        """A copy of the predictor's history, for :meth:`restore_history`."""
+        levels, steps, count, _ = self.history
+        return levels.copy(), steps.copy(), int(count[0])
 
-    @history.setter
-    def history(self, value: list[tuple[Array, float]]) -> None:
-        self._history = list(value)
+    def restore_history(self, saved: tuple[Array, Array, int]) -> None:
+        levels, steps, count, _ = self.history
+        levels[:], steps[:], count[0] = saved
 
-    def solve(self, current: Array, t_old: float, t_new: float, velocity: Array, wind: WindKernel) -> Array:
-        """One step from ``current`` (the flat level ``[Y, X]``) at ``t_old`` to ``t_new`` (s); returns the new level.
+    def advance(self, current: Array, t_old: float, t_new: float, velocity: Array, wind: WindKernel) -> None:
+        """One step of the flat level ``current`` (``[Y, X]``, changed in place) from ``t_old`` to ``t_new`` (s).
 
-        ``velocity``: see :func:`_evaluate`. Raises :class:`StepFailureError`; on success the history
-        advances (the caller commits the returned level, a view of :attr:`solution`: copy it to keep it).
+        ``velocity``: see :func:`_evaluate`. Raises :class:`StepFailureError` (``current`` unchanged).
         """
-        dt = t_new - t_old
-        history = self._history
-        levels = 1 + len(history)
-        previous, step_previous = history[-1] if history else (current, 1.0)
-        earlier, step_earlier = history[-2] if len(history) > 1 else (current, 1.0)
-        predict_into(current, previous, step_previous, earlier, step_earlier, levels, dt, self._guess)
-        n_cable = self.size - (HULL_STATES if self.with_hull else 0)
-        Y_old = current[:n_cable].reshape(-1, 4)
-        X_old = current[n_cable:] if self.with_hull else self._no_hull
-        converged, iterations, worst = implicit_step(
-            self.with_hull, Y_old, X_old, float(t_old), float(t_new), self._guess, velocity, self.constants,
-            self.atmosphere, self.hull, wind, self.theta, self.tolerance, self.max_iterations,
-            self.line_search_halvings, self.kl, self.ku, self.work,
+        converged, iterations, worst = advance_level(
+            self.spec, self.work, self.history, current, float(t_old), float(t_new), velocity, wind
         )
         self.stats.newton_iterations += int(iterations)
         if not converged:
             raise StepFailureError(float(t_new), int(worst))
-        self._history = [*history[-1:], (current.copy(), dt)]
-        return self.solution
 
 
 def advance_subdivided(leaf: Callable[[float, float], None], t_old: float, t_new: float, max_subdivisions: int,
@@ -447,9 +471,11 @@ __all__ = [
     "COUPLED_BANDS",
     "HULL_STATES",
     "TETHER_BANDS",
+    "SolverSpec",
     "StepFailureError",
     "StepSolver",
     "StepStats",
+    "advance_level",
     "advance_subdivided",
     "implicit_step",
     "predict_into",

@@ -185,8 +185,7 @@ class CoupledSystem:
     def reset(self, start_time: float = 0.0) -> None:
         """Back to the trimmed state, at ``start_time`` (s; default 0)."""
         self.time = float(start_time)
-        self.Y = self.trim.tether.Y.copy()
-        self.X = self.trim.hull_state.copy()
+        self._state = np.concatenate((self.trim.tether.Y.ravel(), self.trim.hull_state))  # the flat level [Y, X]
         self._solver.forget()  # the predictor must not extrapolate across a reset
         self.top_gap = np.zeros(2)
         self.top_gap_max = 0.0
@@ -195,12 +194,30 @@ class CoupledSystem:
         self.wind = wind
 
     @property
+    def Y(self) -> Array:
+        """The tether's state (N x 4; a view of the level: changing it changes the system)."""
+        return self._state[: self._n_cable].reshape(-1, 4)
+
+    @Y.setter
+    def Y(self, value: Array) -> None:
+        self._state[: self._n_cable] = np.asarray(value, dtype=float).ravel()
+
+    @property
+    def X(self) -> Array:
+        """The hull's six states (a view of the level)."""
+        return self._state[self._n_cable :]
+
+    @X.setter
+    def X(self, value: Array) -> None:
+        self._state[self._n_cable :] = np.asarray(value, dtype=float)
+
+    @property
     def state_vector(self) -> Array:
         """A copy of the whole state ``z = [Y_0 .. Y_{N-1}, X]`` (tether nodes, then the hull), as Newton sees it.
 
         Setting it replaces the state (same layout) and forgets the step history of the predictor.
         """
-        return np.concatenate((self.Y.ravel(), self.X))
+        return self._state.copy()
 
     @state_vector.setter
     def state_vector(self, z: Array) -> None:
@@ -209,8 +226,7 @@ class CoupledSystem:
             raise ValueError(f"state vector of shape {z.shape}: expected ({self._n_cable + HULL_STATES},)")
         if not np.all(np.isfinite(z)):
             raise ValueError("state vector: expected finite values")
-        self.Y = z[: self._n_cable].reshape(-1, 4).copy()
-        self.X = z[self._n_cable :].copy()
+        self._state[:] = z
         self._solver.forget()  # a new state: the predictor must not extrapolate from the old trajectory
 
     @property
@@ -240,18 +256,17 @@ class CoupledSystem:
         self.top_gap_max = max(self.top_gap_max, float(np.hypot(*self.top_gap)))
         correction = self.top_gap / self.sim.position_correction_time
         kernel = self.wind.kernel()
-        saved = (self.Y.copy(), self.X.copy(), self.time, self._solver.history)
+        saved = (self._state.copy(), self.time, self._solver.saved_history())
 
         def leaf(t_old: float, t_new: float) -> None:
-            new = self._solver.solve(self.state_vector, t_old, t_new, correction, kernel)
-            self.Y = new[: self._n_cable].reshape(-1, 4).copy()
-            self.X = new[self._n_cable :].copy()
+            self._solver.advance(self._state, t_old, t_new, correction, kernel)
             self.time = t_new
 
         try:
             advance_subdivided(leaf, self.time, self.time + dt, self.sim.max_subdivisions, self.stats)
         except StepFailureError as failure:
-            self.Y, self.X, self.time, self._solver.history = saved
+            self._state[:], self.time = saved[0], saved[1]
+            self._solver.restore_history(saved[2])
             n = self._n_cable
             where = f"tether node {failure.index // 4}" if failure.index < n else f"hull state {failure.index - n}"
             raise CoupledSolverError("coupled Newton iteration did not converge", failure.time_s, where) from None
