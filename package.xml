@@ -28,7 +28,7 @@
 
   <test_depend>python3-pytest</test_depend>
   <test_depend>domain_coordinator</test_depend>
-  <!-- rosbags (the independent bag reader of the tests) has no rosdep key: pip, requirements-ros.txt -->
+  <!-- rosbags (CDR for the offline bags; the tests' bag reader) has no rosdep key: pip, requirements.txt -->
 
   <export>
     <build_type>ament_python</build_type>

@@ -19,10 +19,10 @@ setup(
         (f"share/{PACKAGE}/config", sorted(glob("config/*.yaml"))),
     ],
     package_data={PACKAGE: ["data/*.json"]},  # ROS message definitions for offline bags (tools/gen_ros_interfaces.py)
-    # The ROS-free core's needs (mcap writes the bags, pure Python); versions are pinned in
+    # The ROS-free core's needs (mcap writes the bags, rosbags serializes their messages); pinned in
     # requirements.txt. ROS 2 itself (rclpy, the message packages) comes from the distribution in a
     # colcon workspace, or from requirements-ros.txt (PyPI wheels); it is never installed from here.
-    install_requires=["numpy", "scipy", "pyyaml", "matplotlib", "mcap", "mcap-ros2-support"],
+    install_requires=["numpy", "scipy", "pyyaml", "matplotlib", "mcap", "mcap-ros2-support", "rosbags"],
     zip_safe=True,
     entry_points={
         "console_scripts": [

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import hashlib
 import json
 import math
 import shutil
@@ -15,18 +16,22 @@ import yaml
 from mcap.reader import make_reader
 
 from tether_sim import interfaces
-from tether_sim.bag import BagWriter, bag_summary, decode, read_bag, repair_bag, write_offline_bag
+from tether_sim.bag import BagError, BagWriter, bag_summary, decode, read_bag, repair_bag, serialize, write_offline_bag
 from tether_sim.frames import pitch_from_quaternion
 from tether_sim.messages import (
     TOPICS,
     BadWindError,
+    DiagnosticStatus,
     NonFiniteError,
     check_wind,
+    clock_message,
+    diagnostics_message,
     telemetry_messages,
     wind_message,
 )
 from tether_sim.params import load_params
 from tether_sim.system import CoupledSystem
+from tether_sim.telemetry import Telemetry
 
 ROOT = Path(__file__).resolve().parent.parent
 WHEEL_SHARE = Path(sys.prefix) / "share" / "geometry_msgs" / "msg"
@@ -148,13 +153,43 @@ def test_offline_bag_topics_frames_and_metadata(run, offline_bag):
     del params
 
 
+def test_cdr_bytes_are_unchanged():
+    """The CDR of every suite type, byte for byte, as the earlier serializer (mcap-ros2-support's) wrote it."""
+    tel = Telemetry(
+        time_s=12.5, hull_position_m=(480.25, 790.5), pitch_rad=0.0625, hull_velocity_mps=(1.5, -0.25),
+        pitch_rate_radps=-0.01, body_velocity_mps=(-1.25, 0.75), alpha_deg=3.5, confluence_point_m=(478.0, 784.0),
+        tether_force_on_hull_N=(-2100.0, -4600.0), tether_force_on_anchor_N=(1200.0, 3900.0),
+        tension_top_N=5056.75, tension_ground_N=4080.5,
+        node_positions_m=np.array([[0.0, 0.0], [240.0, 400.0], [478.0, 784.0]]),
+        node_tensions_N=np.array([4080.5, 4500.25, 5056.75]), wind_at_hull_mps=(20.0, 1.25),
+        wind_at_anchor_mps=(20.0, -0.5),
+    )  # fmt: skip
+    t_ns = 12_500_000_000
+    messages = [
+        wind_message(t_ns, 20.0, -0.5),
+        clock_message(t_ns),
+        diagnostics_message(t_ns, [DiagnosticStatus(1, "a: b", "warn", values={"k": "v", "x": "1.5"})]),
+        *telemetry_messages(tel, t_ns).values(),
+    ]
+    assert {m[0] for m in messages} == {info.type for info in TOPICS}
+    digest = hashlib.sha256()
+    for message in messages:
+        data = serialize(message)
+        digest.update(message[0].encode() + len(data).to_bytes(4, "little") + data)
+    assert digest.hexdigest() == "b1bd7348a438db865968e41a443858a29819b0b2914a2eb9abcee6eb699e8dc6"
+    with pytest.raises(BagError, match="no field"):
+        serialize(("rosgraph_msgs/msg/Clock", {"clock": {"sec": 1}, "tick": 2}))
+    with pytest.raises(BagError, match="expected 36"):
+        serialize(("geometry_msgs/msg/PoseWithCovariance", {"covariance": [0.0] * 35}))
+
+
 def test_offline_bag_reads_with_rosbags(offline_bag):
-    rosbags = pytest.importorskip("rosbags.highlevel")
+    from rosbags.highlevel import AnyReader
     from rosbags.typesys import Stores, get_typestore
 
     path, summary = offline_bag
     count = 0
-    with rosbags.AnyReader([path], default_typestore=get_typestore(Stores.ROS2_JAZZY)) as reader:
+    with AnyReader([path], default_typestore=get_typestore(Stores.ROS2_JAZZY)) as reader:
         assert {c.topic: c.msgtype for c in reader.connections} == summary.topics
         for connection, _, raw in reader.messages():
             reader.deserialize(raw, connection.msgtype)

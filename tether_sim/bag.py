@@ -1,7 +1,7 @@
 """rosbag2-compatible MCAP files: write (live or offline), read (also truncated files), repair.
 
 What makes a file one that ``ros2 bag info/play`` (rosbag2's MCAP storage plugin, Jazzy), Foxglove
-and the independent ``rosbags`` library accept (docs: ../shared/docs/ros-notes.md):
+and the ``rosbags`` library accept (rosbag2's MCAP storage format):
 
 * profile ``ros2``; one schema per message type, encoding ``ros2msg``, named ``pkg/msg/Type``, whose
   data is the full definition with dependencies (:mod:`tether_sim.interfaces`); channels with
@@ -17,9 +17,12 @@ loses at most that much: :func:`read_bag` streams such a truncated file up to it
 chunk and :func:`repair_bag` rewrites it into a complete file.
 
 Offline bags (:func:`write_offline_bag`) serialize the plain message fields of
-:mod:`tether_sim.messages` with mcap-ros2-support's dynamic CDR serializer, built from the same
-definitions; so the command line writes the same topics, types and frames as the live suite,
-without ROS or DDS. No ROS import here.
+:mod:`tether_sim.messages` to CDR with the public serializer of the pinned ``rosbags`` library
+(``Typestore.serialize_cdr``), on types registered from the very definitions the schemas carry
+(:mod:`tether_sim.interfaces`; fields a plain message leaves out take their ROS defaults); so the
+command line writes the same topics, types and frames as the live suite, without ROS or DDS. The
+bytes equal rclpy's (``test/test_ros_conversions.py``). Reading decodes with mcap-ros2-support's
+public ``DecoderFactory``. No ROS import here.
 """
 
 from __future__ import annotations
@@ -31,13 +34,15 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import IO, Any
 
+import numpy as np
 import yaml
 from mcap.records import Channel, Message, Metadata, Schema
 from mcap.stream_reader import StreamReader
 from mcap.writer import CompressionType
 from mcap.writer import Writer as McapWriter
-from mcap_ros2._dynamic import serialize_dynamic
 from mcap_ros2.decoder import DecoderFactory
+from rosbags.interfaces import Nodetype
+from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
 from .interfaces import InterfaceDefinition, definition
 from .messages import (
@@ -64,6 +69,7 @@ __all__ = [
     "qos_profile",
     "read_bag",
     "repair_bag",
+    "serialize",
     "write_offline_bag",
 ]
 
@@ -120,6 +126,66 @@ class _Topic:
     count: int = 0
 
 
+# --------------------------------------------------------------------------------------------
+# Serialization (rosbags' public typestore, built from the shipped definitions)
+# --------------------------------------------------------------------------------------------
+
+_NUMPY_TYPES = {
+    "bool": np.bool_, "byte": np.uint8, "char": np.uint8, "octet": np.uint8,
+    "int8": np.int8, "uint8": np.uint8, "int16": np.int16, "uint16": np.uint16,
+    "int32": np.int32, "uint32": np.uint32, "int64": np.int64, "uint64": np.uint64,
+    "float32": np.float32, "float64": np.float64,
+}
+
+
+class _Serializer:
+    """Plain messages -> CDR (little endian, with the 4-byte encapsulation header) via rosbags."""
+
+    def __init__(self) -> None:
+        self._store = get_typestore(Stores.EMPTY)
+
+    def _fields(self, type_name: str) -> list[tuple[str, Any]]:
+        if type_name not in self._store.fielddefs:
+            self._store.register(get_types_from_msg(definition(type_name).text, type_name))
+        return self._store.fielddefs[type_name][1]
+
+    def _build(self, type_name: str, fields: Mapping[str, Any] | None) -> Any:
+        given = dict(fields or {})
+        values = {}
+        for name, desc in self._fields(type_name):
+            values[name] = self._value(desc, given.pop(name, None), f"{type_name}.{name}")
+        if given:
+            raise BagError(f"{type_name} has no field {', '.join(sorted(given))}")
+        return self._store.types[type_name](**values)
+
+    def _value(self, desc: Any, value: Any, where: str) -> Any:
+        kind, detail = desc
+        if kind == Nodetype.BASE:
+            if value is not None:
+                return value
+            return "" if detail[0] == "string" else (False if detail[0] == "bool" else 0)
+        if kind == Nodetype.NAME:
+            return self._build(detail, value)
+        item, length = detail if kind == Nodetype.ARRAY else (detail[0], None)
+        items = [] if value is None else list(value)
+        if length is not None and value is None:
+            items = [None] * length
+        if length is not None and len(items) != length:
+            raise BagError(f"{where}: {len(items)} values, expected {length}")
+        if item[0] == Nodetype.BASE and item[1][0] != "string":
+            zero = False if item[1][0] == "bool" else 0
+            return np.asarray([zero if v is None else v for v in items], dtype=_NUMPY_TYPES[item[1][0]])
+        return [self._value(item, v, where) for v in items]
+
+    def __call__(self, message: PlainMessage) -> bytes:
+        type_name, fields = message
+        return bytes(self._store.serialize_cdr(self._build(type_name, fields), type_name, little_endian=True))
+
+
+serialize = _Serializer()
+"""``serialize((type_name, fields))`` -> the CDR bytes of a plain message of :mod:`tether_sim.messages`."""
+
+
 class BagWriter:
     """Write a rosbag2-compatible MCAP file (see the module docstring). Use as a context manager.
 
@@ -143,7 +209,6 @@ class BagWriter:
         self._writer.start(profile="ros2", library=LIBRARY)
         self._schemas: dict[str, int] = {}
         self._topics: dict[str, _Topic] = {}
-        self._encoders: dict[str, Callable[[Any], bytes]] = {}
         self._start_ns: int | None = None
         self._end_ns = 0
         self._closed = False
@@ -192,13 +257,8 @@ class BagWriter:
         self._end_ns = max(self._end_ns, log_time_ns)
 
     def serialize(self, message: PlainMessage) -> bytes:
-        """CDR bytes of a plain message ``(type, fields)`` (the dynamic serializer of its definition)."""
-        type_name, fields = message
-        encoder = self._encoders.get(type_name)
-        if encoder is None:
-            encoder = serialize_dynamic(type_name, definition(type_name).text)[type_name]
-            self._encoders[type_name] = encoder
-        return encoder(fields)
+        """CDR bytes of a plain message ``(type, fields)`` (see :func:`serialize`)."""
+        return serialize(message)
 
     def write(self, topic: str, message: PlainMessage, log_time_ns: int, publish_time_ns: int | None = None) -> None:
         """Serialize and append a plain message; registers ``topic`` with the default QoS if new."""
