@@ -26,9 +26,11 @@ $(ROS_STAMP): requirements-ros.txt $(STAMP)
 run: $(ROS_STAMP)
 	$(PY) -m tether_sim_ros.suite --output out/reference_gust.mcap --duration 60
 
+# TETHER_SIM_REQUIRE_ROS=1: a missing rclpy or message package fails the run instead of skipping the
+# ROS tests (test/conftest.py), so `make test` (and .ci/run) cannot pass without them.
 test: $(ROS_STAMP)
 	$(VENV)/bin/ruff check .
-	$(PY) -m pytest -q
+	TETHER_SIM_REQUIRE_ROS=1 $(PY) -m pytest -q
 
 bench: $(STAMP)
 	$(PY) bench/bench_cable.py

@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
+from conftest import ros_missing
 from mcap.reader import make_reader
 
 from tether_sim import interfaces
@@ -57,9 +58,10 @@ def offline_bag(run, tmp_path_factory):
     return path, summary
 
 
-@pytest.mark.skipif(not WHEEL_SHARE.is_dir(), reason="ROS message packages (requirements-ros.txt) not installed")
 def test_shipped_definitions_match_the_wheels():
     """tether_sim/data/ros_interfaces.json is what tools/gen_ros_interfaces.py makes from the installed wheels."""
+    if not WHEEL_SHARE.is_dir():
+        ros_missing(f"no ROS message packages in {WHEEL_SHARE.parent} (requirements-ros.txt)")
     shipped = json.loads((ROOT / "tether_sim" / "data" / "ros_interfaces.json").read_text())["types"]
     assert set(shipped) == set(interfaces.SUITE_TYPES)
     for name in interfaces.SUITE_TYPES:

@@ -6,9 +6,9 @@ import dataclasses
 import math
 
 import pytest
+from conftest import require_ros
 
-pytest.importorskip("rclpy")
-pytest.importorskip("domain_coordinator")
+require_ros()  # skipped without ROS; an error under TETHER_SIM_REQUIRE_ROS=1 (make test)
 
 import domain_coordinator
 import rclpy

@@ -2,9 +2,9 @@
 
 from __future__ import annotations
 
-import pytest
+from conftest import require_ros
 
-pytest.importorskip("rclpy")
+require_ros()  # skipped without ROS; an error under TETHER_SIM_REQUIRE_ROS=1 (make test)
 
 from rclpy.serialization import deserialize_message
 

@@ -20,9 +20,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import require_ros
 
-pytest.importorskip("rclpy")
-pytest.importorskip("domain_coordinator")
+require_ros()  # skipped without ROS; an error under TETHER_SIM_REQUIRE_ROS=1 (make test)
 
 from ros_harness import ros_graph, wait_until
 

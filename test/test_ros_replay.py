@@ -2,14 +2,13 @@
 
 from __future__ import annotations
 
+import itertools
 import statistics
 
 import pytest
+from conftest import require_ros
 
-pytest.importorskip("rclpy")
-pytest.importorskip("domain_coordinator")
-
-import itertools
+require_ros()  # skipped without ROS; an error under TETHER_SIM_REQUIRE_ROS=1 (make test)
 
 from geometry_msgs.msg import PoseStamped
 from ros_harness import Listener, ros_graph

@@ -19,9 +19,9 @@ from pathlib import Path
 from types import SimpleNamespace
 
 import pytest
+from conftest import require_ros
 
-pytest.importorskip("rclpy")
-pytest.importorskip("domain_coordinator")
+require_ros()  # skipped without ROS; an error under TETHER_SIM_REQUIRE_ROS=1 (make test)
 
 from geometry_msgs.msg import Vector3Stamped
 from rcl_interfaces.srv import DescribeParameters, SetParameters

@@ -36,7 +36,6 @@ __all__ = [
     "build_definition",
     "definition",
     "share_directories",
-    "shipped_definitions",
 ]
 
 SUITE_TYPES: tuple[str, ...] = (
@@ -160,11 +159,6 @@ def _shipped() -> dict[str, InterfaceDefinition]:
         name: InterfaceDefinition(name, entry["definition"], entry["type_hash"])
         for name, entry in document["types"].items()
     }
-
-
-def shipped_definitions() -> dict[str, InterfaceDefinition]:
-    """The definitions shipped with the package (the suite's types), by full type name."""
-    return dict(_shipped())
 
 
 @lru_cache(maxsize=256)

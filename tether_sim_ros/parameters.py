@@ -205,9 +205,3 @@ class ParameterSet:
 def _flat(params: Params) -> dict[str, Any]:
     return flatten({name: getattr(params, name) for name in params.__dataclass_fields__})
 
-
-def physics_value(params: Params, dotted: str) -> Any:
-    """``params`` at a dotted key such as 'tether.breaking_load'."""
-    section, key = dotted.split(".")
-    return getattr(getattr(params, section), key)
-
