@@ -2,7 +2,7 @@
 
 Every tolerance is derived in a comment next to it (round-off, quadrature error, chi-square
 quantiles of a spectral estimate, interpolation bounds); none was adjusted to make a test pass.
-The reference spectra below are typed again from model.md, independently of the module, so a
+The reference spectra below are typed again from docs/model.md §3, independently of the module, so a
 wrong formula in the module cannot agree with itself.
 """
 
@@ -21,7 +21,7 @@ from tether_sim.params import load_params, with_overrides
 EPS = np.finfo(float).eps
 
 # ---------------------------------------------------------------------------------------------
-# Reference formulas, written from model.md §3 (not imported from the module under test)
+# Reference formulas, written from docs/model.md §3 (not imported from the module under test)
 # ---------------------------------------------------------------------------------------------
 
 

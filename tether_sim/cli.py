@@ -483,12 +483,11 @@ def _cmd_spectral(args: argparse.Namespace) -> dict[str, Any]:
         writer.writerows(rows)
     _write_json(out / "spectral_table3.json", rows)
     # against the published rows per m/s of *simulated* intensity (the note's scatter 0.82-0.90 for 0.9)
+    from .note import note_data
+
     compared = [r for r in rows if r["published_tension_top_std_N"] is not None and not r["error"]]
-    diffs = [
-        100.0 * (r["tension_top_std_N"] / r["gust_sigma_simulated_mps"]
-                 / (r["published_tension_top_std_N"] / r["published_gust_sigma_simulated_mps"]) - 1.0)
-        for r in compared
-    ]
+    diffs = [note_data().spread_residual_percent(r["tension_top_std_N"], r["gust_sigma_simulated_mps"], r["wind_mps"],
+                                                 r["gust_sigma_target_mps"]) for r in compared]
     return {"rows": len(rows), "failed": sum(bool(r["error"]) for r in rows), "out": str(out),
             "spread_per_sigma_diff_vs_published_pct_min": min(diffs, default=None),
             "spread_per_sigma_diff_vs_published_pct_max": max(diffs, default=None)}

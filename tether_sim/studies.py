@@ -20,6 +20,7 @@ from numpy.typing import NDArray
 
 from .cable import node_positions
 from .linear import spectral_tension
+from .note import note_data
 from .params import Params, with_overrides
 from .statics import StaticsError
 from .system import CoupledSolverError, CoupledSystem, TrimError
@@ -54,27 +55,18 @@ anchor; the vertical gust at the hull's reference position; mass-centre velocity
 confluence point; tether tangent angles above the horizontal at both ends; and the distance
 between the tether's integrated top node and the hull's confluence point."""
 
-# Table 3 of the note: 24 conditions (4.1 m/s is not run at 12.5 m/s).
-TABLE3_SIGMAS = (0.9, 1.7, 2.5, 3.3, 4.1)
-TABLE3_WINDS = (12.5, 17.5, 22.5, 27.5, 32.5)
-TABLE3_PUBLISHED = {
-    # (sigma target, wind): (simulated sigma, mean reaction N, std of reaction N)
-    (0.9, 12.5): (0.845, 4591.7, 436.0),
-    (0.9, 17.5): (0.899, 5065.6, 477.9),
-    (0.9, 22.5): (0.818, 5733.3, 407.8),
-    (0.9, 27.5): (0.860, 6760.5, 341.2),
-    (0.9, 32.5): (0.901, 7989.3, 363.2),
-    (2.5, 12.5): (2.557, 4520.6, 1163.2),
-    (2.5, 17.5): (2.356, 4993.7, 1147.6),
-    (2.5, 22.5): (2.385, 5409.3, 1143.9),
-    (2.5, 27.5): (2.302, 6433.0, 1066.6),
-    (2.5, 32.5): (2.327, 7783.8, 966.5),
-}
+# Table 3 of the note (its one home: tether_sim/data/note_kari_32m.json, read by tether_sim.note):
+# 24 conditions (4.1 m/s is not run at 12.5 m/s), and the published rows
+# (sigma target, wind): (simulated sigma, mean reaction N, std of reaction N).
+_NOTE = note_data()
+TABLE3_SIGMAS = _NOTE.table3_sigmas
+TABLE3_WINDS = _NOTE.table3_winds
+TABLE3_PUBLISHED = {key: _NOTE.published_tuple(*key) for key in _NOTE.published}
 
 
 def table3_conditions() -> list[tuple[float, float]]:
     """The note's 24 (sigma_w, U) conditions."""
-    return [(s, u) for s in TABLE3_SIGMAS for u in TABLE3_WINDS if not (s == 4.1 and u == 12.5)]
+    return _NOTE.table3_conditions
 
 
 class GroundClearanceError(RuntimeError):

@@ -3,13 +3,14 @@
 
     python tools/table3_markdown.py OUT_DIR/table3.json [--all]
 
-Without --all only the conditions the note published (reference.md) are shown.
+Without --all only the conditions the note published (tether_sim/data/note_kari_32m.json,
+docs/model.md §7) are shown.
 """
 
 import json
 import sys
 
-from tether_sim.studies import TABLE3_PUBLISHED
+from tether_sim.note import note_data
 
 
 def main() -> None:
@@ -20,7 +21,7 @@ def main() -> None:
     print("|---|---|---|---|---|---|")
     for row in rows:
         key = (row["gust_sigma_target_mps"], row["wind_mps"])
-        published = TABLE3_PUBLISHED.get(key)
+        published = note_data().published_tuple(*key)
         if published is None and not show_all:
             continue
         if "error" in row:

@@ -1,4 +1,4 @@
-"""The calibration against the note's mean tether reactions (docs/hull_derivation.md section 10).
+"""tools/calibration.py: the calibration against the note's mean tether reactions (docs/hull_derivation.md §10).
 
 Every number here is a real trim (system.solve_trim: hull trim, box-scheme static tether, density at
 altitude), about 1-2 s each, so the tests use few winds. The documented tables are printed to 0.1 %;
@@ -8,18 +8,33 @@ anywhere in the trim's physics that moves a documented number shows up here and 
 
 from __future__ import annotations
 
+import importlib.util
 import math
+import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from tether_sim import calibration as cal
 from tether_sim.atmosphere import air_density
 from tether_sim.hull import HullModel, pitch_balance, trim, zero_wind_pitch
+from tether_sim.note import note_data
 from tether_sim.params import load_params, with_overrides
 
-PRESET = Path(__file__).resolve().parent.parent / "config" / "kari_32m_note_trim.yaml"
+ROOT = Path(__file__).resolve().parent.parent
+PRESET = ROOT / "config" / "kari_32m_note_trim.yaml"
+
+
+def _load_tool(name: str):
+    """A script of tools/ as a module (registered in sys.modules, so that its worker functions pickle)."""
+    spec = importlib.util.spec_from_file_location(f"tools_{name}", ROOT / "tools" / f"{name}.py")
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module
+    spec.loader.exec_module(module)
+    return module
+
+
+cal = _load_tool("calibration")
 
 #: docs/hull_derivation.md section 10: residual (%) of the trimmed top tension per wind.
 DEFAULT_RESIDUALS = {12.5: 24.7, 32.5: 142.3}
@@ -42,13 +57,8 @@ def preset_study():
     return cal.study_geometry(load_params(PRESET), "preset")
 
 
-def test_published_means_are_the_average_of_the_two_table_3_rows():
-    assert cal.published_mean_reaction(12.5) == pytest.approx(0.5 * (4591.7 + 4520.6), rel=1e-15)
-    assert set(cal.NOTE_MEAN_REACTIONS) == set(cal.NOTE_WINDS)
-
-
 def test_default_geometry_overshoots_the_published_means_as_documented(default_rows):
-    # The reason the preset exists (reference.md): a real bridle trims high and pulls far too hard.
+    # The reason the preset exists (docs/model.md §7): a real bridle trims high and pulls far too hard.
     for r in default_rows:
         assert not r.failure
         assert r.residual_percent == pytest.approx(DEFAULT_RESIDUALS[r.wind_speed], abs=ROUNDING), r
@@ -93,7 +103,7 @@ def test_held_pitch_trim_is_the_force_balance_at_the_hulls_altitude(params):
     assert st.tension_top == pytest.approx(hb.tension, rel=1e-9)
     assert st.tether.angle_top == pytest.approx(hb.phi_top, abs=1e-9)
     # ... and reproduces the published mean at 22.5 m/s (docs: best 0.65 deg, +0.1 %)
-    assert st.tension_top / cal.published_mean_reaction(22.5) - 1.0 == pytest.approx(0.001, abs=0.002)
+    assert st.tension_top / note_data().mean_reaction(22.5) - 1.0 == pytest.approx(0.001, abs=0.002)
 
 
 def test_implied_pitch_window_in_strong_wind_is_cut_by_blow_down(params):
@@ -117,12 +127,6 @@ def test_tables_format_failed_rows(params):
     assert math.isinf(study.max_abs_residual)
     assert "blown down" in cal.format_study(study)
     assert "| blown down |" in cal.format_sweep([study])
-
-
-def test_published_spread_is_the_std_per_unit_simulated_intensity():
-    # Table 3 gives the std at the *simulated* intensity; per m/s of it the two rows measure one gain
-    assert cal.published_spread_per_sigma(12.5) == pytest.approx(0.5 * (436.0 / 0.845 + 1163.2 / 2.557), rel=1e-15)
-    assert set(cal.NOTE_SPREAD_PER_SIGMA) == set(cal.NOTE_WINDS)
 
 
 def test_calm_pitch_parametrisation_recovers_the_preset():

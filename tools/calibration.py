@@ -1,4 +1,10 @@
-"""Calibration of the hull geometry against the note's mean tether reactions (reference.md, Table 3).
+#!/usr/bin/env python3
+"""Calibration of the hull geometry against the note's mean tether reactions (Table 3).
+
+Research code, not part of the product: it found the shipped default geometry and the note-trim
+preset (config/) and shows why no geometry meets the published spreads. Its results are recorded
+in docs/hull_derivation.md section 10 and tools/results_calibration.md. The published numbers come
+from the package's one home for them, :func:`tether_sim.note.note_data` (docs/model.md §7).
 
 The study of docs/hull_derivation.md section 10. Every tension, height and density it reports is a
 real trim, :func:`tether_sim.system.solve_trim`: the hull trim (:func:`tether_sim.hull.trim`), the
@@ -17,7 +23,8 @@ Two cheap devices, both the same physics:
   changes no force, so the tension is that of the hull held at that pitch, and the tether and the
   density are ``solve_trim``'s.
 
-Command line: ``python -m tether_sim.calibration [--search] [--windows] [--sweep] [preset.yaml ...]``.
+Command line: ``python tools/calibration.py [--search] [--windows] [--sweep] [--spread] [preset.yaml ...]``
+(with the package installed: ``make test`` or ``pip install -e .``).
 """
 
 from __future__ import annotations
@@ -34,15 +41,14 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.optimize import brentq
 
-from .atmosphere import air_density
-from .hull import HullModel, mass_centre, pitch_balance, trim, zero_wind_pitch
-from .params import Params, default_config_path, load_params, with_overrides
-from .statics import StaticsError
-from .system import CoupledSolverError, TrimError, TrimState, solve_trim
+from tether_sim.atmosphere import air_density
+from tether_sim.hull import HullModel, mass_centre, pitch_balance, trim, zero_wind_pitch
+from tether_sim.note import note_data
+from tether_sim.params import Params, default_config_path, load_params, with_overrides
+from tether_sim.statics import StaticsError
+from tether_sim.system import CoupledSolverError, TrimError, TrimState, solve_trim
 
 __all__ = [
-    "NOTE_MEAN_REACTIONS",
-    "NOTE_SPREAD_PER_SIGMA",
     "NOTE_WINDS",
     "PLAUSIBLE_BOX",
     "SCREENING_HEIGHTS",
@@ -65,8 +71,6 @@ __all__ = [
     "implied_pitch_windows",
     "main",
     "plausible_geometry_search",
-    "published_mean_reaction",
-    "published_spread_per_sigma",
     "spread_candidate",
     "spread_search",
     "study_geometry",
@@ -76,21 +80,10 @@ __all__ = [
 # The published numbers
 # ---------------------------------------------------------------------------------------------
 
-NOTE_WINDS: tuple[float, ...] = (12.5, 17.5, 22.5, 27.5, 32.5)
-#: Mean tether reaction at the hull (N), Table 3: (sigma_w = 0.9 row, sigma_w = 2.5 row) per mean wind.
-NOTE_MEAN_REACTIONS: dict[float, tuple[float, float]] = {
-    12.5: (4591.7, 4520.6),
-    17.5: (5065.6, 4993.7),
-    22.5: (5733.3, 5409.3),
-    27.5: (6760.5, 6433.0),
-    32.5: (7989.3, 7783.8),
-}
-
-
-def published_mean_reaction(wind_speed: float) -> float:
-    """The note's mean tether reaction (N) at ``wind_speed``: the average of its 0.9 and 2.5 m/s rows."""
-    a, b = NOTE_MEAN_REACTIONS[wind_speed]
-    return 0.5 * (a + b)
+_NOTE = note_data()
+#: The mean winds of the published Table 3 rows; the published mean at each is
+#: ``note_data().mean_reaction(u)`` (the average of the 0.9 and 2.5 m/s rows).
+NOTE_WINDS: tuple[float, ...] = _NOTE.published_winds
 
 
 # ---------------------------------------------------------------------------------------------
@@ -134,12 +127,12 @@ class CalibrationRow:
     @classmethod
     def failed(cls, wind_speed: float, failure: str) -> CalibrationRow:
         nan = math.nan
-        return cls(wind_speed, nan, nan, nan, nan, nan, nan, published_mean_reaction(wind_speed), nan, False, failure)
+        return cls(wind_speed, nan, nan, nan, nan, nan, nan, _NOTE.mean_reaction(wind_speed), nan, False, failure)
 
 
 def calibration_row(params: Params, wind_speed: float) -> CalibrationRow:
     """The real trim (:func:`~tether_sim.system.solve_trim`) of ``params`` in the mean wind ``wind_speed``."""
-    pub = published_mean_reaction(wind_speed)
+    pub = _NOTE.mean_reaction(wind_speed)
     try:
         st = solve_trim(_at_wind(params, wind_speed))
     except (TrimError, StaticsError) as error:
@@ -259,7 +252,7 @@ def plausible_geometry_search(
                         worst = 0.0
                         for u, r in rho.items():
                             tr = trim(model, u, r)
-                            miss = abs(tr.tension / published_mean_reaction(u) - 1.0) if tr.success else math.inf
+                            miss = abs(tr.tension / _NOTE.mean_reaction(u) - 1.0) if tr.success else math.inf
                             worst = max(worst, miss)
                         found.append((worst, {k: round(v, 4) for k, v in geo.items()}, pitch))
     found.sort(key=lambda item: item[0])
@@ -365,7 +358,7 @@ def _window(params: Params, model: HullModel, u: float, grid: Sequence[float], t
     and one outside by the real trim (bisection if the prediction was off); the best is the
     screen's least miss at the density of its own held trim (a fixed point, usually one trim).
     """
-    pub = published_mean_reaction(u)
+    pub = _NOTE.mean_reaction(u)
     p_u = _at_wind(params, u)
     n = len(grid)
     nan = math.nan
@@ -490,22 +483,10 @@ def confluence_sweep(
 # The spread: can any geometry give the published standard deviations too?
 # ---------------------------------------------------------------------------------------------
 
-#: Std of the tether reaction per m/s of *simulated* gust intensity (Table 3), per mean wind: the
-#: (0.9 m/s row, 2.5 m/s row). The response is close to linear in the gust (our 2.5/0.9 std ratio is
-#: 2.75 for a 2.78 intensity ratio), so per unit intensity the two rows measure the same gain.
-NOTE_SPREAD_PER_SIGMA: dict[float, tuple[float, float]] = {
-    12.5: (436.0 / 0.845, 1163.2 / 2.557),
-    17.5: (477.9 / 0.899, 1147.6 / 2.356),
-    22.5: (407.8 / 0.818, 1143.9 / 2.385),
-    27.5: (341.2 / 0.860, 1066.6 / 2.302),
-    32.5: (363.2 / 0.901, 966.5 / 2.327),
-}
-
-
-def published_spread_per_sigma(wind_speed: float) -> float:
-    """The note's std of the tether reaction per m/s of gust intensity (N s/m): mean of its two rows."""
-    a, b = NOTE_SPREAD_PER_SIGMA[wind_speed]
-    return 0.5 * (a + b)
+# The published spread is the std of the tether reaction per m/s of *simulated* gust intensity
+# (note_data().spread_per_sigma: the mean of the 0.9 and 2.5 m/s rows). The response is close to
+# linear in the gust (our 2.5/0.9 std ratio is 2.75 for a 2.78 intensity ratio), so per unit
+# intensity the two rows measure the same gain.
 
 
 @dataclass(frozen=True)
@@ -567,7 +548,7 @@ def geometry_for_calm_pitch(
 
 
 def _spread_row(task: tuple[Params, float]) -> SpreadRow:
-    from .linear import spectral_tension  # the coupled linearisation (a few seconds per wind)
+    from tether_sim.linear import spectral_tension  # the coupled linearisation (a few seconds per wind)
 
     params, wind = task
     p = with_overrides(params, {"wind.speed": wind, "turbulence.sigma": 1.0, "turbulence.duration": 3600.0})
@@ -576,11 +557,10 @@ def _spread_row(task: tuple[Params, float]) -> SpreadRow:
     except (TrimError, StaticsError, CoupledSolverError, ValueError) as error:
         nan = math.nan
         return SpreadRow(wind, nan, nan, nan, str(error).split(":")[0][:60])
-    spread = estimate.tension_top_std_N / estimate.gust_sigma_mps
     return SpreadRow(
         wind,
-        100.0 * (estimate.tension_top_N / published_mean_reaction(wind) - 1.0),
-        100.0 * (spread / published_spread_per_sigma(wind) - 1.0),
+        100.0 * (estimate.tension_top_N / _NOTE.mean_reaction(wind) - 1.0),
+        _NOTE.spread_residual_percent(estimate.tension_top_std_N, estimate.gust_sigma_mps, wind),
         math.degrees(estimate.pitch_trim_rad),
     )
 
@@ -737,7 +717,7 @@ def format_windows(windows: Sequence[PitchWindow]) -> str:
 def main(argv: Sequence[str] | None = None) -> int:
     """Print the calibration study of docs/hull_derivation.md section 10.
 
-    ``python -m tether_sim.calibration [--search] [--windows] [--sweep] [preset.yaml ...]``: the
+    ``python tools/calibration.py [--search] [--windows] [--sweep] [--spread] [preset.yaml ...]``: the
     shipped default, then each preset (about 5-10 s each); ``--search`` adds the plausible-box
     search (screen, then the best five re-checked with the real trim: about 30 s), ``--windows`` the
     pitch each published mean implies (about 45 s), ``--sweep`` the confluence-point sweep
