@@ -18,7 +18,7 @@ setup(
         (f"share/{PACKAGE}", ["package.xml"]),
         (f"share/{PACKAGE}/config", sorted(glob("config/*.yaml"))),
     ],
-    package_data={PACKAGE: ["data/*.json"]},  # ROS message definitions for offline bags (tools/gen_ros_interfaces.py)
+    package_data={PACKAGE: ["data/*.json"]},  # ROS message definitions for offline bags; the note's data (note.py)
     # The ROS-free core's needs (mcap writes the bags, rosbags serializes their messages); pinned in
     # requirements.txt. ROS 2 itself (rclpy, the message packages) comes from the distribution in a
     # colcon workspace, or from requirements-ros.txt (PyPI wheels); it is never installed from here.
