@@ -1,6 +1,6 @@
 """Bliek's nonlinear extensible cable, solved by the implicit box method with Newton-Raphson.
 
-Frames and variables (model.md §1). The tether moves in the vertical x-z plane of the ground
+Frames and variables (docs/model.md §1). The tether moves in the vertical x-z plane of the ground
 frame (x downwind, z up, origin at the anchor). It is described along its *unstretched* arc length
 ``s`` (0 at the anchor, ``L`` at the top) by four unknowns per node, ``Y = [u, v, phi, eps]``:
 

@@ -3,7 +3,7 @@
 ROS-free and pure: every function takes the hull state and its inputs and returns numbers; the
 coupled step (system.py) owns time. The derivation, the axes and every sign are written out in
 ``docs/hull_derivation.md``; the names below follow it. The calibration of the geometry against
-the note's mean tether reactions is :mod:`tether_sim.calibration` (it uses the coupled trim).
+the note's mean tether reactions is ``tools/calibration.py`` (it uses the coupled trim).
 
 Frames (the project's conventions):
 

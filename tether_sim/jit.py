@@ -23,6 +23,10 @@ F = TypeVar("F", bound=Callable[..., Any])
 JIT_ENABLED = os.environ.get("TETHER_SIM_JIT", "1").strip().lower() not in ("0", "false", "no", "off")
 """False when ``TETHER_SIM_JIT=0``: every :func:`compiled` function is left as plain Python."""
 
+FAST_MATH = {"nsz", "arcp", "contract", "reassoc"}
+"""LLVM's fast-math flags the compiled code may use: reassociation and contraction (FMA), which change
+results at round-off level only. Not 'nnan'/'ninf': the Newton loop's finiteness checks must stay."""
+
 if JIT_ENABLED:
     import numba
 
@@ -32,7 +36,7 @@ if JIT_ENABLED:
         ``error_model='numpy'``: a division by zero gives inf/NaN as numpy does (the Newton loop
         checks for non-finite values and fails cleanly) instead of raising inside compiled code.
         """
-        return numba.njit(cache=True, error_model="numpy", nogil=True, fastmath={"nsz", "arcp", "contract", "reassoc"})(function)  # type: ignore[return-value]
+        return numba.njit(cache=True, error_model="numpy", nogil=True, fastmath=FAST_MATH)(function)  # type: ignore[return-value]
 
 else:
 

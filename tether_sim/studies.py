@@ -19,13 +19,14 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .cable import node_positions
+from .hull import air_data, body_to_ground
 from .linear import spectral_tension
 from .note import note_data
 from .params import Params, with_overrides
 from .statics import StaticsError
-from .system import CoupledSolverError, CoupledSystem, TrimError
+from .system import RECORD_COLUMNS, CoupledSolverError, CoupledSystem, TrimError
 from .telemetry import Telemetry
-from .wind import WindField
+from .wind import WindField, wind_at_times
 
 Array = NDArray[np.float64]
 
@@ -93,67 +94,99 @@ def _record(system: CoupledSystem, wind: WindField, duration: float,
             start_time: float = 0.0) -> tuple[dict[str, Array], dict[str, Any]]:
     """Step ``system`` from trim at ``start_time`` (s, a multiple of the step, <= 0) to ``duration``,
     recording every step; also returns the ground report (how often, when first and how deep the
-    tether went below the anchor, with ``sim.below_anchor: warn``)."""
+    tether went below the anchor, with ``sim.below_anchor: warn``).
+
+    The steps run in compiled code (:meth:`CoupledSystem.run_recorded`) in chunks of
+    :data:`PROGRESS_STEPS`; with a ``telemetry_sink`` (a bag being written) they are taken one at a time.
+    """
     dt = system.sim.dt
     system.reset(start_time)
     n_steps = max(1, math.ceil((duration - start_time) / dt - 1e-9))
-    out = {name: np.empty(n_steps + 1) for name in TIMESERIES_COLUMNS}
-
-    def store(i: int) -> None:
-        tel = system.telemetry()
-        if telemetry_sink is not None:
-            telemetry_sink(tel)
-        u, w = tel.body_velocity_mps
-        Y = system.Y
-        values = (
-            tel.time_s,
-            tel.hull_position_m[0],
-            tel.hull_position_m[1],
-            math.degrees(tel.pitch_rad),
-            u,
-            w,
-            math.degrees(tel.pitch_rate_radps),
-            tel.alpha_deg,
-            tel.tension_top_N,
-            tel.tension_ground_N,
-            float(wind.vertical_gust_at_reference(tel.time_s)),
-            tel.hull_velocity_mps[0],
-            tel.hull_velocity_mps[1],
-            tel.confluence_point_m[0],
-            tel.confluence_point_m[1],
-            math.degrees(Y[-1, 2]),
-            math.degrees(Y[0, 2]),
-            float(np.hypot(tel.confluence_point_m[0] - tel.node_positions_m[-1, 0],
-                           tel.confluence_point_m[1] - tel.node_positions_m[-1, 1])),
-        )
-        for name, value in zip(TIMESERIES_COLUMNS, values, strict=True):
-            out[name][i] = value
-        lowest = float(np.min(tel.node_positions_m[1:, 1]))
-        if lowest < 0.0:
-            message = (
-                f"at t = {tel.time_s:.2f} s the tether runs {-lowest:.2f} m below the anchor "
-                "(blown down; the model has no ground)"
-            )
-            if system.sim.below_anchor == "fail":
-                raise GroundClearanceError(message)
-            if not ground["events"]:
-                warnings.warn(message + "; carrying on (sim.below_anchor: warn)", stacklevel=2)
-            ground["events"] += 1
-            ground["first_s"] = min(ground["first_s"], tel.time_s)
-            ground["deepest_m"] = max(ground["deepest_m"], -lowest)
-
-    ground = {"events": 0, "first_s": math.inf, "deepest_m": 0.0}
-    store(0)
-    for k in range(1, n_steps + 1):
-        system.step(min(start_time + k * dt, duration) - system.time)
-        store(k)
-        if progress is not None and (k % 200 == 0 or k == n_steps):
+    step_ends = np.minimum(start_time + np.arange(1, n_steps + 1) * dt, duration)
+    rows = np.empty((n_steps + 1, len(RECORD_COLUMNS)))
+    fail = system.sim.below_anchor == "fail"
+    system.record(rows[0])
+    if telemetry_sink is not None:
+        telemetry_sink(system.telemetry())
+    _check_ground(rows[:1], fail)
+    k = 0
+    while k < n_steps:
+        if telemetry_sink is None:
+            k, _ = system.run_recorded(step_ends, rows, k, min(k + PROGRESS_STEPS, n_steps), stop_below_anchor=fail)
+        else:
+            system.step(float(step_ends[k]) - system.time)
+            k += 1
+            system.record(rows[k])
+            telemetry_sink(system.telemetry())
+        _check_ground(rows[k : k + 1], fail)
+        if progress is not None:
             progress(k / n_steps)
-    return out, {
-        "below_anchor_steps": ground["events"],
-        "below_anchor_first_s": ground["first_s"] if ground["events"] else None,
-        "below_anchor_deepest_m": ground["deepest_m"],
+    return _columns(rows, wind, system), _ground_report(rows)
+
+
+PROGRESS_STEPS = 2000
+"""Steps a coupled run takes in compiled code between two progress reports."""
+
+
+def _check_ground(rows: Array, fail: bool) -> None:
+    """With ``sim.below_anchor: fail``, stop at a recorded level whose tether passes below the anchor."""
+    lowest = rows[:, RECORD_COLUMNS.index("lowest_node_m")]
+    if fail and lowest.size and float(lowest.min()) < 0.0:
+        i = int(np.argmin(lowest < 0.0)) if not (lowest < 0.0)[0] else 0
+        raise GroundClearanceError(
+            f"at t = {rows[i, 0]:.2f} s the tether runs {-lowest[i]:.2f} m below the anchor "
+            "(blown down; the model has no ground)"
+        )
+
+
+def _ground_report(rows: Array) -> dict[str, Any]:
+    """How often, when first and how deep the recorded levels went below the anchor (``warn``)."""
+    lowest = rows[:, RECORD_COLUMNS.index("lowest_node_m")]
+    below = lowest < 0.0
+    events = int(np.count_nonzero(below))
+    if events:
+        first = int(np.argmax(below))
+        warnings.warn(
+            f"at t = {rows[first, 0]:.2f} s the tether runs {-lowest[first]:.2f} m below the anchor "
+            "(blown down; the model has no ground); carrying on (sim.below_anchor: warn)",
+            stacklevel=3,
+        )
+    return {
+        "below_anchor_steps": events,
+        "below_anchor_first_s": float(rows[int(np.argmax(below)), 0]) if events else None,
+        "below_anchor_deepest_m": float(max(0.0, -lowest.min())) if lowest.size else 0.0,
     }
+
+
+def _columns(rows: Array, wind: WindField, system: CoupledSystem) -> dict[str, Array]:
+    """The :data:`TIMESERIES_COLUMNS` from the recorded levels (:data:`tether_sim.system.RECORD_COLUMNS`)."""
+    r = {name: rows[:, i] for i, name in enumerate(RECORD_COLUMNS)}
+    t = r["t_s"]
+    states = rows[:, 1:7].T
+    wind_x, wind_z = wind_at_times(system.wind.kernel(), r["x_m"], r["z_m"], t)
+    alpha = air_data(states, np.vstack((wind_x, wind_z)))[0]
+    vx, vz = body_to_ground(r["theta_rad"], r["u_mps"], r["w_mps"])
+    values = {
+        "t_s": t,
+        "x_m": r["x_m"],
+        "z_m": r["z_m"],
+        "pitch_deg": np.degrees(r["theta_rad"]),
+        "u_mps": r["u_mps"],
+        "w_mps": r["w_mps"],
+        "q_degps": np.degrees(r["q_radps"]),
+        "alpha_deg": np.degrees(alpha),
+        "tension_top_N": r["tension_top_N"],
+        "tension_ground_N": r["tension_ground_N"],
+        "gust_w_mps": wind.vertical_gust_at_reference(t),
+        "vx_mps": vx,
+        "vz_mps": vz,
+        "confluence_x_m": r["confluence_x_m"],
+        "confluence_z_m": r["confluence_z_m"],
+        "tether_angle_top_deg": np.degrees(r["phi_top_rad"]),
+        "tether_angle_ground_deg": np.degrees(r["phi_ground_rad"]),
+        "top_gap_m": r["top_gap_m"],
+    }
+    return {name: np.ascontiguousarray(values[name], dtype=float) for name in TIMESERIES_COLUMNS}
 
 
 def _trim_summary(system: CoupledSystem) -> dict[str, float]:

@@ -37,25 +37,42 @@ from numpy.typing import NDArray
 
 from .atmosphere import air_density
 from .cable import (
+    C_DS,
+    C_EA,
+    C_FLOOR,
+    C_SLACK,
     EPS,
+    PHI,
     STATE_SCALE,
     CableProperties,
     constitutive,
+    constitutive_at,
     end_forces,
     node_positions,
+    positions_into,
 )
 from .hull import (
     HullModel,
     air_data,
     body_to_ground,
     confluence_point,
+    confluence_point_at,
     trim,
 )
+from .jit import compiled
 from .params import Params
 from .statics import StaticShape, anchor_clearance, static_from_top
-from .step import COUPLED_BANDS, HULL_STATES, StepFailureError, StepSolver, advance_subdivided
+from .step import (
+    COUPLED_BANDS,
+    HULL_STATES,
+    SolverSpec,
+    StepFailureError,
+    StepSolver,
+    advance_level,
+    advance_subdivided,
+)
 from .telemetry import Telemetry
-from .wind import MeanWind, WindField, WindModel
+from .wind import MeanWind, WindField, WindKernel, WindModel
 
 Array = NDArray[np.float64]
 
@@ -63,6 +80,75 @@ BANDS = COUPLED_BANDS
 """Bandwidths (lower, upper) of the coupled Jacobian."""
 
 _HULL_UPDATE_SCALE = np.ones(HULL_STATES)  # m, m, rad, m/s, m/s, rad/s
+
+
+RECORD_COLUMNS = (
+    "t_s", "x_m", "z_m", "theta_rad", "u_mps", "w_mps", "q_radps", "tension_top_N", "tension_ground_N",
+    "phi_top_rad", "phi_ground_rad", "lowest_node_m", "top_gap_m", "confluence_x_m", "confluence_z_m",
+)
+"""What :meth:`CoupledSystem.run_recorded` records at every level: time (s); the hull's six states
+(ground position of the mass centre, pitch, body velocities, pitch rate); the tensions at both ends;
+the tether's end angles; the lowest tether node above the anchor (m, nodes 1 .. N-1; negative:
+below it); the gap between the integrated top node and the confluence point; the confluence point."""
+
+RUN_CONVERGED, RUN_STEP_FAILED, RUN_BELOW_ANCHOR = 0, 1, 2
+
+
+@compiled
+def record_level_into(state: Array, n_cable: int, c: Array, h: Array, t: float, x: Array, z: Array,
+                      row: Array) -> None:
+    """One row of :data:`RECORD_COLUMNS` for the level ``state = [Y, X]`` at time ``t`` (s)."""
+    Y = state[:n_cable].reshape((n_cable // 4, 4))
+    X = state[n_cable:]
+    positions_into(Y, c[C_DS], x, z)
+    top = Y.shape[0] - 1
+    row[0] = t
+    for i in range(HULL_STATES):
+        row[1 + i] = X[i]
+    row[7] = constitutive_at(Y[top, EPS], c[C_EA], c[C_FLOOR], c[C_SLACK])[0]
+    row[8] = constitutive_at(Y[0, EPS], c[C_EA], c[C_FLOOR], c[C_SLACK])[0]
+    row[9], row[10] = Y[top, PHI], Y[0, PHI]
+    lowest = np.inf
+    for j in range(1, top + 1):
+        lowest = min(lowest, z[j])
+    row[11] = lowest
+    ct_x, ct_z, _, _ = confluence_point_at(h, X)
+    row[12] = math.hypot(ct_x - x[top], ct_z - z[top])
+    row[13], row[14] = ct_x, ct_z
+
+
+@compiled
+def _run_recorded(spec: SolverSpec, work: tuple, history: tuple, state: Array, time: Array, step_ends: Array,
+                  first: int, last: int, correction_time: float, wind: WindKernel, x: Array, z: Array,
+                  correction: Array, gap: Array, rows: Array, stop_below_anchor: bool,
+                  iterations: NDArray[np.int64]) -> tuple[int, int]:
+    """Steps ``first .. last - 1`` (ending at ``step_ends[k]``), recording level ``k + 1`` in ``rows[k + 1]``.
+
+    Each step is :meth:`CoupledSystem.step`'s: the drift correction from the gap at the old level, then
+    :func:`tether_sim.step.advance_level`. Returns ``(next step, status)``: :data:`RUN_CONVERGED`,
+    :data:`RUN_STEP_FAILED` (that step is for the caller to subdivide) or :data:`RUN_BELOW_ANCHOR`
+    (the level just recorded has a node below the anchor and ``stop_below_anchor``).
+    """
+    n_cable = state.size - HULL_STATES
+    c, h = spec.cable, spec.hull
+    for k in range(first, last):
+        t_old, t_new = time[0], step_ends[k]
+        Y = state[:n_cable].reshape((n_cable // 4, 4))
+        positions_into(Y, c[C_DS], x, z)
+        top = Y.shape[0] - 1
+        ct_x, ct_z, _, _ = confluence_point_at(h, state[n_cable:])
+        gap[0], gap[1] = ct_x - x[top], ct_z - z[top]
+        gap[2] = max(gap[2], math.hypot(gap[0], gap[1]))
+        correction[0], correction[1] = gap[0] / correction_time, gap[1] / correction_time
+        converged, taken, _ = advance_level(spec, work, history, state, t_old, t_new, correction, wind)
+        iterations[0] += taken
+        if not converged:
+            return k, RUN_STEP_FAILED
+        time[0] = t_new
+        record_level_into(state, n_cable, c, h, t_new, x, z, rows[k + 1])
+        if stop_below_anchor and rows[k + 1, 11] < 0.0:
+            return k + 1, RUN_BELOW_ANCHOR
+    return last, RUN_CONVERGED
 
 
 class TrimError(RuntimeError):
@@ -167,6 +253,7 @@ class CoupledSystem:
         self._solver = StepSolver(self.props, self.sim.theta, self.sim.newton_tolerance,
                                   self.sim.newton_max_iterations, self.model)
         self.stats = self._solver.stats
+        self._positions_x, self._positions_z = np.zeros(self.props.nodes), np.zeros(self.props.nodes)
         self.reset()
 
     @classmethod
@@ -271,6 +358,53 @@ class CoupledSystem:
             where = f"tether node {failure.index // 4}" if failure.index < n else f"hull state {failure.index - n}"
             raise CoupledSolverError("coupled Newton iteration did not converge", failure.time_s, where) from None
         self.stats.steps += 1
+
+    def run_recorded(self, step_ends: Array, rows: Array, first: int = 0, last: int | None = None,
+                     stop_below_anchor: bool = False) -> tuple[int, int]:
+        """Take steps ``first .. last - 1`` (to the times ``step_ends[k]``, s), recording level k+1 in ``rows[k + 1]``.
+
+        The same steps as :meth:`step` (a step that does not converge at once is subdivided there),
+        taken in compiled code; ``rows`` (len(step_ends) + 1, len(:data:`RECORD_COLUMNS`)). Returns
+        ``(next step, status)``; status :data:`RUN_BELOW_ANCHOR` stops at the first level with a node
+        below the anchor when ``stop_below_anchor``. Raises :class:`CoupledSolverError` (the state
+        is then that of the last step taken).
+        """
+        last = len(step_ends) if last is None else last
+        solver = self._solver
+        time_now = np.array([self.time])
+        gap = np.array([*self.top_gap, self.top_gap_max])
+        iterations = np.zeros(1, dtype=np.int64)
+        x, z, correction = self._positions_x, self._positions_z, np.zeros(2)
+        k = first
+        status = RUN_CONVERGED
+        while k < last:
+            k, status = _run_recorded(
+                solver.spec, solver.work, solver.history, self._state, time_now, step_ends, k, last,
+                self.sim.position_correction_time, self.wind.kernel(), x, z, correction, gap, rows,
+                stop_below_anchor, iterations,
+            )
+            self.stats.newton_iterations += int(iterations[0])
+            iterations[0] = 0
+            self.stats.steps += k - first
+            self.time = float(time_now[0])
+            self.top_gap, self.top_gap_max = gap[:2].copy(), float(gap[2])
+            if status != RUN_STEP_FAILED:
+                break
+            self.step(float(step_ends[k]) - self.time)  # subdivides, or raises CoupledSolverError
+            self.record(rows[k + 1])
+            time_now[0] = self.time
+            gap[:2], gap[2] = self.top_gap, self.top_gap_max
+            k += 1
+            first = k
+            status = RUN_CONVERGED
+            if stop_below_anchor and rows[k, 11] < 0.0:
+                return k, RUN_BELOW_ANCHOR
+        return k, status
+
+    def record(self, row: Array) -> None:
+        """The current level as one row of :data:`RECORD_COLUMNS`."""
+        record_level_into(self._state, self._n_cable, self.props.constants(), self.model.constants(), self.time,
+                          self._positions_x, self._positions_z, row)
 
     # -- observation --------------------------------------------------------------------------
     def telemetry(self) -> Telemetry:

@@ -6,7 +6,7 @@ Ground frame of the whole simulator: ``x`` downwind (the mean wind blows along +
 origin at the tether anchor; SI units (m, s, m/s), angles in radians. A wind velocity is the pair
 ``(W_x, W_z)`` in that frame. Times are simulation times in seconds.
 
-What is here (model.md §3)
+What is here (docs/model.md §3)
 --------------------------
 * :class:`MeanWind` -- horizontal mean wind ``U(z)``: uniform (the note), or the power law
   ``U(z) = U (z / z_ref)^a``. The power law is evaluated at ``max(z, wind.profile_minimum_height)``:
@@ -28,7 +28,7 @@ What is here (model.md §3)
 Normalisation of the von Karman spectra (checked numerically, and in ``test/test_wind.py``)
 -------------------------------------------------------------------------------------------
 The spectra are one-sided in the spatial frequency ``Omega`` (rad/m), in the MIL-HDBK-1797 /
-FAR 25 form model.md prints, with the scale ``L`` multiplying ``1.339`` in *both* components::
+FAR 25 form (docs/model.md §3.3), with the scale ``L`` multiplying ``1.339`` in *both* components::
 
     Phi_w(Omega) = sigma_w^2 (L_w/pi) [1 + 8/3 (1.339 L_w Omega)^2] / [1 + (1.339 L_w Omega)^2]^(11/6)
     Phi_u(Omega) = sigma_u^2 (2 L_u/pi)                              / [1 + (1.339 L_u Omega)^2]^(5/6)
@@ -126,6 +126,7 @@ __all__ = [
     "synthesize_veers",
     "von_karman_longitudinal_spectrum",
     "von_karman_vertical_spectrum",
+    "wind_at_times",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -460,6 +461,24 @@ def _disturbance_of(kernel: WindKernel, x: ArrayLike, t: ArrayLike) -> tuple[Flo
                             tether=0)
     _disturbance_of_field(field, flat_x, flat_t, out_x, out_z)
     return out_x.reshape(x_b.shape), out_z.reshape(x_b.shape)
+
+
+@compiled
+def _winds_at_times(k: WindKernel, x: FloatArray, z: FloatArray, t: FloatArray, out_x: FloatArray,
+                    out_z: FloatArray) -> None:
+    point_x, point_z, wind_x, wind_z = np.zeros(1), np.zeros(1), np.zeros(1), np.zeros(1)
+    for j in range(x.size):
+        point_x[0], point_z[0] = x[j], z[j]
+        winds_into(k, point_x, point_z, t[j], -1, wind_x, wind_z)
+        out_x[j], out_z[j] = wind_x[0], wind_z[0]
+
+
+def wind_at_times(kernel: WindKernel, x: ArrayLike, z: ArrayLike, t: ArrayLike) -> tuple[FloatArray, FloatArray]:
+    """The wind the hull sees (:func:`winds_into`) at points ``(x[j], z[j])`` (m) at times ``t[j]`` (s): a track."""
+    x_b, z_b, t_b = (np.ascontiguousarray(a, dtype=float).ravel() for a in np.broadcast_arrays(x, z, t))
+    out_x, out_z = np.empty(x_b.size), np.empty(x_b.size)
+    _winds_at_times(kernel, x_b, z_b, t_b, out_x, out_z)
+    return out_x, out_z
 
 
 @compiled
