@@ -8,8 +8,9 @@ PY     := $(VENV)/bin/python
 PIP    := $(PY) -m pip install --quiet --disable-pip-version-check
 STAMP  := $(VENV)/.installed-core
 ROS_STAMP := $(VENV)/.installed-ros
+BENCH_STAMP := $(VENV)/.installed-bench
 
-.PHONY: run test bench clean
+.PHONY: run test bench bench-moordyn clean
 
 $(STAMP): requirements.txt requirements-dev.txt setup.py
 	$(PYTHON) -m venv $(VENV)
@@ -20,6 +21,11 @@ $(STAMP): requirements.txt requirements-dev.txt setup.py
 $(ROS_STAMP): requirements-ros.txt $(STAMP)
 	$(PIP) -r requirements-ros.txt
 	touch $(ROS_STAMP)
+
+# Benchmark-only extras (MoorDyn), never needed by run or test.
+$(BENCH_STAMP): requirements-bench.txt $(STAMP)
+	$(PIP) -r requirements-bench.txt
+	touch $(BENCH_STAMP)
 
 # The node suite on the reference gust (gust_node + aerostat_node + recorder_node as processes, fast
 # mode: about 10 s after the install), recorded to out/reference_gust.mcap; prints a JSON summary of the bag.
@@ -32,6 +38,11 @@ test: $(ROS_STAMP)
 
 bench: $(STAMP)
 	$(PY) bench/bench_cable.py
+
+# Side by side with MoorDyn (installs the pinned moordyn into .venv): 3600 s at 50 and 100 segments,
+# about 3 minutes; records bench/results_moordyn.json. Quick check: $(PY) bench/bench_moordyn.py --duration 60
+bench-moordyn: $(BENCH_STAMP)
+	$(PY) bench/bench_moordyn.py --out bench/results_moordyn.json
 
 clean:
 	rm -rf $(VENV) build *.egg-info
