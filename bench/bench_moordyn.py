@@ -479,9 +479,13 @@ def main() -> None:
         params = load_params(overrides=our_overrides(segments))
         row: dict[str, object] = {"segments": segments}
         if not args.skip_moordyn:
+            load = os.getloadavg()[0]
             row["moordyn"] = run_moordyn(params, segments, args.duration)
+            row["moordyn"]["load_average_1min_before_after"] = [load, os.getloadavg()[0]]
         if not args.skip_ours:
+            load = os.getloadavg()[0]
             row["ours"] = run_ours(segments, args.duration)
+            row["ours"]["load_average_1min_before_after"] = [load, os.getloadavg()[0]]
         row["comparison"] = compare(row.get("ours"), row.get("moordyn"), args.duration)
         results.append(row)
     print_table(results, args.duration)
