@@ -1,6 +1,28 @@
 #!/usr/bin/env python3
 """Side by side with MoorDyn: the heaving tether, wall time and top tension, 50 and 100 segments.
 
+Recorded (``bench/results_moordyn.json``, one run of ``make bench-moordyn``, 3600 s simulated,
+2026-12-15, 2-core Xeon shared with other engineers' test suites and sweeps, 1-minute load
+average 5.2-5.5 throughout; diff = ours / MoorDyn - 1):
+
+    segments | ours ms/s | MoorDyn ms/s | ratio | top tension mean (N)     | top tension std (N)
+             |           |              |       | ours / MoorDyn / diff    | ours / MoorDyn / diff
+    50       | 16.89     | 7.21 (*)     | 2.34  | 15545.7 / 15507.9 / +0.24 % | 2530.3 / 2527.2 / +0.12 %
+    100      | 22.50     | 13.04 (*)    | 1.73  | 15542.9 / 15509.2 / +0.22 % | 2531.4 / 2526.3 / +0.20 %
+    (t > 60 s: 50: +0.24 % / +0.12 %; 100: +0.22 % / +0.20 %; static top tension +0.24 % / +0.21 %)
+
+(*) MoorDyn's two timings in that run were inflated by the other jobs: minutes later, at the same
+load average, MoorDyn alone (the same set-up and loop) ran 3.4-3.9 ms per simulated s at 50
+segments in every 300 s chunk of a 3600 s run and 8.8-9.2 ms at 100 (the throw-away check: 3.8 and
+8.5; its cost does not grow with simulated time), while ours alone ran 15.5-15.7 ms per simulated s
+(300 s runs, start-up included) at 50. With those, ours / MoorDyn is about 4.5-5 at 50 segments and
+2.5 at 100: far from the aim (<= 0.2 and <= 0.1). The tensions meet the aim (3 %) with a margin:
+the +0.24 % in the static tension and the mean is MoorDyn applying drag per unstretched length where
+ours applies it per stretched length (ours has the factor 1 + eps, eps ~ 0.48 %): with MoorDyn's
+Cd and CdAx scaled by 1.0047 its static top tension is 15360.7 N (50) and 15362.1 N (100) against
+ours 15364.2 and 15361.4 N. With CdAx = 0.035 pi (the axial drag on pi^2 d) MoorDyn's mean drops
+by a further 0.45 % (60 s check: static 15259 N, mean 15427 N, std 2531 N).
+
 The case: the note's tether (every property read from ``config/kari_32m.yaml`` through
 ``tether_sim.params``) from the anchor at the origin to the top at (430, 880) m, fixed air density,
 a uniform 20 m/s horizontal wind, the top heaving ``z = 880 + 2 sin(2 pi t / 10)`` m from t = 0,
@@ -67,7 +89,6 @@ Relative differences are ``ours / MoorDyn - 1``; the wall-time ratio is ours / M
     python bench/bench_moordyn.py [--duration 3600] [--segments 50 100] [--skip-ours] [--skip-moordyn]
                                   [--out bench/results_moordyn.json]
 
-Results (``bench/results_moordyn.json``, the README's "Performance" section): see there.
 """
 
 from __future__ import annotations
