@@ -40,7 +40,7 @@ bench: $(STAMP)
 	$(PY) bench/bench_cable.py
 
 # Side by side with MoorDyn (installs the pinned moordyn into .venv): 3600 s at 50 and 100 segments,
-# about 3 minutes; records bench/results_moordyn.json. Quick check: $(PY) bench/bench_moordyn.py --duration 60
+# about 4 minutes on a busy machine; records bench/results_moordyn.json. Quick check: $(PY) bench/bench_moordyn.py --duration 60
 bench-moordyn: $(BENCH_STAMP)
 	$(PY) bench/bench_moordyn.py --out bench/results_moordyn.json
 
