@@ -1,19 +1,19 @@
 """aerostat_node: the coupled aerostat-tether simulator, driven by /wind, publishing its state.
 
-It carries the anemometer wind of ``/wind`` (measured at the anchor) downwind to the hull and the
-tether nodes (:class:`tether_sim.wind.StreamingWind`, frozen turbulence), steps
-:class:`tether_sim.system.CoupledSystem` at ``sim.dt`` and publishes the topics of
-:data:`tether_sim.messages.TOPICS`. Two clocks (parameter ``mode``):
+A thin translator: the simulation, the streamed wind and their policies are the core's
+:class:`tether_sim.simulation.StreamedSimulation` (the anemometer wind of ``/wind``, measured at the
+anchor, carried downwind to the hull and the tether nodes; the ground policy; a failure holds the
+last good state). This node turns messages and parameters into its calls, and its state into the
+topics of :data:`tether_sim.messages.TOPICS`. Two clocks (parameter ``mode``):
 
 * ``realtime`` (default): steps paced to the wall clock (stamps are wall-clock time; step 0 is the
-  start), overruns reported on /diagnostics;
+  start), latency and overruns reported on /diagnostics;
 * ``fast``: as fast as the wind comes; announces each step's time on ``/clock`` and takes the step
   only once it holds the /wind sample stamped at (or after) that time, so a run is reproducible.
 
-Services: ``~/reset`` (std_srvs/Trigger) returns to trim at time 0 (physics parameters changed at
-run time take effect there). Bad /wind messages are refused (the last good wind is kept), the
-simulator never publishes NaN, and a solver failure is reported (log and /diagnostics ERROR) while
-the last good state is held until ``~/reset``.
+Service ``~/reset`` (std_srvs/Trigger) returns to trim at time 0 (physics parameters changed at run
+time take effect there). Bad /wind messages are refused (the last good wind is kept); nothing
+non-finite is ever published; a failure is reported (log and /diagnostics ERROR) until ``~/reset``.
 """
 
 from __future__ import annotations
@@ -35,11 +35,7 @@ from std_srvs.srv import Trigger
 
 from tether_sim.messages import (
     ERROR,
-    OK,
-    WARN,
     BadWindError,
-    DiagnosticStatus,
-    NonFiniteError,
     check_wind,
     clock_message,
     diagnostics_message,
@@ -48,9 +44,9 @@ from tether_sim.messages import (
     telemetry_messages,
 )
 from tether_sim.params import ParameterError
-from tether_sim.system import CoupledSolverError, CoupledSystem, TrimError
+from tether_sim.simulation import StreamedSimulation
+from tether_sim.system import TrimError
 from tether_sim.telemetry import Telemetry
-from tether_sim.wind import MeanWind, StreamingWind
 from tether_sim_ros.conversions import fill
 from tether_sim_ros.parameters import NodeParameter, ParameterSet
 from tether_sim_ros.qos import OUTPUT_QOS
@@ -88,6 +84,8 @@ _OUTPUTS = {
 }
 _MAIN = [name for name in _OUTPUTS if name != "tether/shape"]
 _RESTART_KEYS = ("tether.", "sim.", "environment.", "atmosphere.", "wind.", "hull.", "aero.")
+REMIND_AFTER_S = 3.0
+"""Fast mode: with no /wind for this long (wall time), the clock is announced again (same stamp)."""
 
 
 class AerostatNode(Node):
@@ -102,51 +100,30 @@ class AerostatNode(Node):
         self._build(self.settings.params)
         self._outputs = {name: self.create_publisher(cls, name, OUTPUT_QOS) for name, cls in _OUTPUTS.items()}
         self._diagnostics = self.create_publisher(DiagnosticArray, "diagnostics", OUTPUT_QOS)
-        self._clock_pub = self.create_publisher(Clock, "clock", OUTPUT_QOS) if self.fast else None
+        self._clock_publisher = self.create_publisher(Clock, "clock", OUTPUT_QOS) if self.fast else None
         self.create_subscription(Vector3Stamped, "wind", self._on_wind, OUTPUT_QOS)
         self.create_service(Trigger, "~/reset", self._on_reset)
-        self._refused = 0
-        self._refused_reported = 0
-        self._last_refusal = ""
-        self._received = 0
         self._started = False
-        self._initial_published = False
-        self._announced = 0.0
-        self._announced_at = math.inf
+        self._reported_failure = ""
+        self._announced, self._announced_at = 0.0, math.inf
         self._load_error = False
         self._tick = self.create_timer(self.dt, self._on_tick)
+        trim = self.core.simulation.trim
         self.get_logger().info(
-            f"{self.settings['mode']} mode, step {self.dt:g} s, trimmed at x = {self.x_hull:.1f} m, "
-            f"z = {self.system.X[1]:.1f} m, top tension {self.system.trim.tension_top:.0f} N; "
-            f"a gust at the anchor reaches the hull {self.x_hull / self.wind.convection_speed:.1f} s later"
+            f"{self.settings['mode']} mode, step {self.dt:g} s, trimmed at x = {self.core.x_hull:.1f} m, "
+            f"z = {trim.hull_state[1]:.1f} m, top tension {trim.tension_top:.0f} N; "
+            f"a gust at the anchor reaches the hull {self.core.x_hull / self.core.convection_speed:.1f} s later"
         )
 
-    # -- set-up --------------------------------------------------------------------------------
     def _build(self, params: Any) -> None:
         try:
-            self.system = CoupledSystem.at_trim(params)
+            self.core = StreamedSimulation(params)
         except (TrimError, ParameterError, ValueError) as exc:
             raise StartupError(f"cannot trim the aerostat: {exc}") from None
-        self.params = params
         self.dt = params.sim.dt
-        self.x_hull = float(self.system.X[0])
-        self.mean = MeanWind.from_params(params.wind)
-        self.convection = float(self.mean.speed_at(float(self.system.X[1])))
-        self.wind = self._new_wind()
-        self.system.set_wind(self.wind)
-        self._refused_until = -math.inf
-        self._failure = ""
         self.origin_ns = 0 if self.fast else time.time_ns()
         self.pacer = RealTimePacer(self.dt, self.settings["max_catchup_steps"])
         self._set_rates()
-
-    def _new_wind(self) -> StreamingWind:
-        return StreamingWind(
-            self.mean,
-            convection_speed=self.convection,
-            reference_x=self.x_hull,
-            gusts_on_tether=self.params.wind.gusts_on_tether,
-        )
 
     def _set_rates(self) -> None:
         def every(rate: float) -> int:
@@ -165,212 +142,114 @@ class AerostatNode(Node):
             self.get_logger().info(f"{', '.join(restart)} changed: takes effect at the next ~/reset")
 
     # -- the clock -----------------------------------------------------------------------------
-    def _time_ns(self, t: float) -> int:
-        return stamp_ns(t, self.origin_ns)
-
     def _subscribers_ready(self) -> bool:
         wanted = self.settings["wait_for_subscribers"]
-        publishers = [*self._outputs.values(), self._diagnostics]
-        return all(p.get_subscription_count() >= wanted for p in publishers)
+        return all(p.get_subscription_count() >= wanted for p in [*self._outputs.values(), self._diagnostics])
+
+    def _on_tick(self) -> None:
+        if not self._started:
+            if self._subscribers_ready():
+                self._start()
+            return
+        if self.fast:
+            self._pump()
+            if time.monotonic() - self._announced_at > REMIND_AFTER_S and not self._stopped():
+                hint = "is gust_node running with use_sim_time:=true?"
+                self.get_logger().warning(f"waiting for /wind stamped {self._announced:.3f} s ({hint})",
+                                          throttle_duration_sec=5.0)
+                self._announce(self._announced)  # the one message that can differ between two runs
+            return
+        for _ in range(self.pacer.due()):
+            started = time.monotonic()
+            telemetry = self.core.advance()
+            if telemetry is None or not self._publish(telemetry, self.core.simulation.steps):
+                break
+            self.pacer.record(time.monotonic() - started)
+            if self._finished():
+                break
+        self._report_failure()
 
     def _start(self) -> None:
-        if not self._subscribers_ready():
-            return
         self._started = True
         if self.fast:
             self.origin_ns = 0
             self._announce(0.0)
             self._pump()
-        else:
-            origin = time.time_ns()
-            self._shift_wind((origin - self.origin_ns) * 1e-9)
-            self.origin_ns = origin
-            self._tick.reset()  # ticks at step times from now on
-            self.pacer.start()
-            self._publish_state(self.system.telemetry(), 0)
+            return
+        origin = time.time_ns()
+        self.core.shift_origin((origin - self.origin_ns) * 1e-9)
+        self.origin_ns = origin
+        self._tick.reset()  # ticks at step times from now on
+        self.pacer.start()
+        self._publish(self.core.simulation.telemetry(), 0)
 
     def _announce(self, t: float) -> None:
-        assert self._clock_pub is not None
-        self._announced = t
-        self._announced_at = time.monotonic()
-        self._clock_pub.publish(fill(Clock(), clock_message(self._time_ns(t))[1]))
-
-    def _remind(self) -> None:
-        """Fast mode, no wind for 3 s of wall time: announce the clock again (a gust node may have missed
-        it). The repeat has the same stamp; it is the one message that can differ between two runs."""
-        if self._failure or self.done.done() or time.monotonic() - self._announced_at < 3.0:
-            return
-        self.get_logger().warning(
-            f"waiting for /wind stamped {self._announced:.3f} s (is gust_node running with use_sim_time:=true?)",
-            throttle_duration_sec=5.0,
-        )
-        self._announce(self._announced)
-
-    def _wind_ready(self, t: float) -> bool:
-        return self.wind.covers(t) or self._refused_until >= t - 1e-9
-
-    def _on_tick(self) -> None:
-        if not self._started:
-            self._start()
-            return
-        if self.fast:
-            self._pump()
-            self._remind()
-            return
-        for _ in range(self.pacer.due()):
-            if not self._advance():
-                break
+        assert self._clock_publisher is not None
+        self._announced, self._announced_at = t, time.monotonic()
+        self._clock_publisher.publish(fill(Clock(), clock_message(stamp_ns(t, self.origin_ns))[1]))
 
     def _pump(self) -> None:
-        """Fast mode: take every step whose wind sample is held; announce the next one on /clock."""
-        if not self._started or self._failure or self.done.done():
-            return
-        while True:
-            steps = round(self.system.time / self.dt)
-            if steps == 0 and not self._initial_published:
-                if not self._wind_ready(0.0):
-                    return
-                self._initial_published = True
-                self._publish_state(self.system.telemetry(), 0)
-                if self._finished():
-                    return
-                self._announce(self.dt)
-                continue
-            target = (steps + 1) * self.dt
-            if not self._wind_ready(target):
-                return
-            if not self._advance():
-                return
-            if self._finished():
-                return
-            self._announce((steps + 2) * self.dt)
+        if self._started and not self._stopped():
+            self.core.pump(self._publish, self._announce, self._finished)
+            self._report_failure()
 
-    # -- stepping ------------------------------------------------------------------------------
-    def _advance(self) -> bool:
-        if self._failure or self.done.done():
-            return False
-        started = time.monotonic()
-        try:
-            self.system.step()
-            tel = self.system.telemetry()
-        except CoupledSolverError as exc:
-            self._fail(f"solver failure, holding the last good state (t = {self.system.time:.3f} s): {exc}")
-            return False
-        steps = round(self.system.time / self.dt)
-        if not self._publish_state(tel, steps):
-            return False
-        if not self.fast:
-            self.pacer.record(time.monotonic() - started)
-        if steps % 50 == 0:
-            self.wind.discard_before(self.system.time - 1.5 * self._max_x() / self.convection - 10.0)
-        if self._finished():
-            return False
-        return True
-
-    def _max_x(self) -> float:
-        return max(abs(float(self.system.X[0])), self.x_hull)
+    def _stopped(self) -> bool:
+        return bool(self.core.failure) or self.done.done()
 
     def _finished(self) -> bool:
         duration = self.settings["duration"]
-        if duration > 0.0 and self.system.time >= duration - 1e-9 and not self.done.done():
-            self._publish_diagnostics(self.system.telemetry())
-            self.get_logger().info(f"simulated {self.system.time:.2f} s: done")
+        if duration > 0.0 and self.core.time >= duration - 1e-9 and not self.done.done():
+            self._publish_diagnostics(self.core.simulation.telemetry())
+            self.get_logger().info(f"simulated {self.core.time:.2f} s: done")
             self.done.set_result(0)
-            return True
-        return False
+        return self.done.done()
 
-    def _publish_state(self, tel: Telemetry, steps: int) -> bool:
-        wanted = []
-        if steps % self.output_every == 0:
-            wanted += _MAIN
-        if steps % self.shape_every == 0:
-            wanted.append("tether/shape")
-        t_ns = self._time_ns(tel.time_s)
-        try:
-            messages = telemetry_messages(tel, t_ns, wanted)
-        except NonFiniteError as exc:
-            self._fail(f"non-finite state, nothing published: {exc}")
+    # -- outputs -------------------------------------------------------------------------------
+    def _publish(self, telemetry: Telemetry, steps: int) -> bool:
+        """Publish the state of step ``steps`` (its outputs at their rates); False after a failure."""
+        if self._report_failure():
             return False
-        for name, (_, fields) in messages.items():
-            publisher = self._outputs[name]
-            publisher.publish(fill(publisher.msg_type(), fields))
-        load = load_status(tel, self.settings.params.tether.breaking_load)
+        wanted = [*(_MAIN if steps % self.output_every == 0 else []),
+                  *(["tether/shape"] if steps % self.shape_every == 0 else [])]
+        for name, (_, fields) in telemetry_messages(telemetry, stamp_ns(telemetry.time_s, self.origin_ns),
+                                                     wanted).items():
+            self._outputs[name].publish(fill(self._outputs[name].msg_type(), fields))
+        load = load_status(telemetry, self.settings.params.tether.breaking_load)
         if load.level >= ERROR:
             self.get_logger().error(load.message, throttle_duration_sec=1.0)
         if steps % self.diagnostics_every == 0 or load.level >= ERROR or self._load_error:
-            self._publish_diagnostics(tel, load)
+            self._publish_diagnostics(telemetry, load)
         self._load_error = load.level >= ERROR
-        return True
+        return not self._finished()
 
-    def _fail(self, reason: str) -> None:
-        self._failure = reason
-        self.get_logger().error(reason)
-        self._publish_diagnostics(self.system.telemetry())
+    def _report_failure(self) -> bool:
+        """Log and publish a new failure of the core once; True while the simulation is failed."""
+        failure = self.core.failure
+        if failure and failure != self._reported_failure:
+            self._reported_failure = failure
+            self.get_logger().error(failure)
+            self._publish_diagnostics(self.core.simulation.telemetry())
+        return bool(failure)
 
-    # -- diagnostics ---------------------------------------------------------------------------
-    def _publish_diagnostics(self, tel: Telemetry, load: DiagnosticStatus | None = None) -> None:
-        load = load or load_status(tel, self.settings.params.tether.breaking_load)
-        stats = self.system.stats
-        values = {
-            "mode": self.settings["mode"],
-            "time_s": f"{self.system.time:.3f}",
-            "dt_s": f"{self.dt:g}",
-            "newton_iterations": str(stats.newton_iterations),
-            "subdivisions": str(stats.subdivisions),
-        }
-        if not self.fast:
-            values.update(self.pacer.summary())
-            level = WARN if self.pacer.overruns else OK
-            message = f"real time, {self.pacer.overruns} overruns in {self.pacer.steps} steps"
-        else:
-            values["steps"] = str(round(self.system.time / self.dt))
-            level, message = OK, "fast mode (simulated time on /clock)"
-        if self._failure:
-            level, message = ERROR, self._failure
-        simulator = DiagnosticStatus(level, f"{NAME}: simulator", message, values=values)
-        fresh = self._refused - self._refused_reported
-        self._refused_reported = self._refused
-        latest = self.wind.latest_time
-        wind = DiagnosticStatus(
-            WARN if fresh else OK,
-            f"{NAME}: wind input",
-            f"{fresh} /wind messages refused since the last report" if fresh else "ok",
-            values={
-                "received": str(self._received),
-                "refused": str(self._refused),
-                "last_refusal": self._last_refusal,
-                "latest_sample_time_s": "none" if latest is None else f"{latest:.3f}",
-            },
-        )
-        message = diagnostics_message(self._time_ns(self.system.time), [load, simulator, wind])
+    def _publish_diagnostics(self, telemetry: Telemetry, load: Any = None) -> None:
+        load = load or load_status(telemetry, self.settings.params.tether.breaking_load)
+        pacing = None if self.fast else self.pacer.summary()
+        statuses = self.core.statuses(NAME, self.settings["mode"], pacing, self.pacer.overruns)
+        message = diagnostics_message(stamp_ns(self.core.time, self.origin_ns), [load, *statuses])
         self._diagnostics.publish(fill(DiagnosticArray(), message[1]))
 
     # -- inputs --------------------------------------------------------------------------------
     def _on_wind(self, msg: Vector3Stamped) -> None:
-        self._received += 1
         t = (msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec - self.origin_ns) * 1e-9
         try:
-            wx, wz = check_wind(msg.header.frame_id, msg.vector.x, msg.vector.y, msg.vector.z,
-                                self.settings["max_wind_speed"])
-            if not self.wind.append(t, wx, wz):
-                raise BadWindError(f"stamp {t:.3f} s is not after the last sample ({self.wind.latest_time:.3f} s)")
+            wind_x, wind_z = check_wind(msg.header.frame_id, msg.vector.x, msg.vector.y, msg.vector.z,
+                                        self.settings["max_wind_speed"])
+            self.core.receive(t, wind_x, wind_z)
         except (BadWindError, ValueError) as exc:
-            self._refused += 1
-            self._last_refusal = str(exc)
-            if math.isfinite(t):
-                self._refused_until = max(self._refused_until, t)
+            self.core.refuse(t, str(exc))
             self.get_logger().warning(f"/wind refused, keeping the last good wind: {exc}", throttle_duration_sec=1.0)
         if self.fast:
             self._pump()
-
-    def _shift_wind(self, shift: float) -> None:
-        """Real time: step 0 is now; the samples received so far move to the new time axis (t - shift)."""
-        fresh = self._new_wind()
-        if len(self.wind):
-            for t, wx, wz in zip(self.wind.time, self.wind.wind_x, self.wind.wind_z, strict=True):
-                fresh.append(float(t) - shift, float(wx), float(wz))
-        self.wind = fresh
-        self.system.set_wind(fresh)
 
     def _on_reset(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
         del request
@@ -379,21 +258,15 @@ class AerostatNode(Node):
                 self._build(self.settings.params)
                 self._physics_changed = False
             else:
-                self.system.reset()
-                if self.fast:  # the clock restarts at 0 and the gust node with it
-                    self.wind = self._new_wind()
-                    self.system.set_wind(self.wind)
-                self._failure = ""
-                self._refused_until = -math.inf
+                self.core.reset(restart_wind=self.fast)  # fast: the clock restarts at 0, the gust node with it
                 self.pacer = RealTimePacer(self.dt, self.settings["max_catchup_steps"])
         except StartupError as exc:
-            response.success = False
-            response.message = str(exc)
+            response.success, response.message = False, str(exc)
             return response
-        self._initial_published = False
+        self._reported_failure = ""
         self._started = False
         response.success = True
-        response.message = f"back to trim at t = 0 (top tension {self.system.trim.tension_top:.0f} N)"
+        response.message = f"back to trim at t = 0 (top tension {self.core.simulation.trim.tension_top:.0f} N)"
         self.get_logger().info(response.message)
         return response
 

@@ -1,75 +1,66 @@
-"""aerostat_node in-process: a solver failure or a non-finite state is reported and the last good state held."""
+"""aerostat_node through its topics: a solver failure is reported on /diagnostics and the last good state held.
+
+The failure is provoked honestly: one Newton iteration and no step subdivision
+(``sim.newton_max_iterations:=1``, ``sim.max_subdivisions:=0``) cannot follow a gust, so the first
+step after an up-gust sample fails. The core's side of it (state held, nothing non-finite) is
+test_simulation.py's; here: the node reports it, publishes nothing more, and ~/reset recovers.
+"""
 
 from __future__ import annotations
 
-import dataclasses
-import math
+import time
 
 import pytest
 from conftest import require_ros
 
 require_ros()  # skipped without ROS; an error under TETHER_SIM_REQUIRE_ROS=1 (make test)
 
-import domain_coordinator
-import rclpy
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import PoseStamped, Vector3Stamped
+from ros_harness import Listener, ros_graph, wait_until
 from std_srvs.srv import Trigger
 
-from aerostat_node.node import AerostatNode
-from tether_sim.system import CoupledSolverError
+from tether_sim_ros.qos import OUTPUT_QOS
+
+
+def _errors(listener) -> list[str]:
+    with listener.lock:
+        return [s.message for r in listener.messages["/diagnostics"] for s in r.msg.status if s.level == b"\x02"]
 
 
 @pytest.fixture(scope="module")
-def node():
-    with domain_coordinator.domain_id() as domain:
-        rclpy.init(args=["--ros-args", "-p", "mode:=fast"], domain_id=int(domain))
+def failing():
+    with ros_graph() as graph:
+        listener = Listener(graph.domain_id)
         try:
-            aerostat = AerostatNode()
-            published: dict[str, list] = {"diagnostics": [], "outputs": []}
-            aerostat._diagnostics.publish = published["diagnostics"].append
-            for publisher in aerostat._outputs.values():
-                publisher.publish = published["outputs"].append
-            aerostat.published = published
-            yield aerostat
-            aerostat.destroy_node()
+            listener.subscribe("/aerostat/pose", PoseStamped)
+            listener.subscribe("/diagnostics", DiagnosticArray)
+            node = graph.start("aerostat_node", "-p", "mode:=realtime", "-p", "sim.newton_max_iterations:=1",
+                               "-p", "sim.max_subdivisions:=0")
+            yield graph, listener, node
         finally:
-            rclpy.try_shutdown()
+            listener.close()
 
 
-def errors(node) -> list:
-    return [s for msg in node.published["diagnostics"] for s in msg.status if s.level == b"\x02"]
-
-
-def test_solver_failure_is_reported_and_the_state_held(node, monkeypatch):
-    node.system.step()  # one good step
-    good_time, good_state = node.system.time, node.system.X.copy()
-
-    def fail(dt=None):
-        raise CoupledSolverError("coupled Newton iteration did not converge", good_time + node.dt, "hull state 2")
-
-    monkeypatch.setattr(node.system, "step", fail)
-    assert not node._advance()
-    assert "solver failure" in node._failure
-    assert any("solver failure" in s.message for s in errors(node))
-    outputs = len(node.published["outputs"])
-    assert not node._advance()  # held: no further steps, nothing published
-    assert len(node.published["outputs"]) == outputs
-    assert node.system.time == good_time and (node.system.X == good_state).all()
-    monkeypatch.undo()
-    answer = node._on_reset(Trigger.Request(), Trigger.Response())
-    assert answer.success and node._failure == "" and node.system.time == 0.0
-
-
-def test_non_finite_state_is_never_published(node, monkeypatch):
-    real = node.system.telemetry
-
-    def nan_telemetry():
-        tel = real()
-        return dataclasses.replace(tel, pitch_rad=math.nan)
-
-    monkeypatch.setattr(node.system, "telemetry", nan_telemetry)
-    before = len(node.published["outputs"])
-    assert not node._advance()
-    assert len(node.published["outputs"]) == before
-    assert "non-finite" in node._failure
-    monkeypatch.undo()
-    assert node._on_reset(Trigger.Request(), Trigger.Response()).success
+def test_solver_failure_is_reported_and_the_state_held(failing):
+    _, listener, node = failing
+    # at trim in the steady wind nothing moves: steps converge at once and poses flow
+    assert listener.wait_count("/aerostat/pose", 5, timeout=40.0), node.text()
+    publisher = listener.node.create_publisher(Vector3Stamped, "/wind", OUTPUT_QOS)
+    try:
+        assert wait_until(lambda: publisher.get_subscription_count() >= 1, 10.0)
+        msg = Vector3Stamped()
+        msg.header.frame_id = "map"
+        msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(time.time_ns(), 1_000_000_000)
+        msg.vector.x, msg.vector.z = 20.0, 6.0  # a 6 m/s up-gust at the anchor: the lower tether moves at once
+        publisher.publish(msg)
+        assert listener.wait_for(lambda: any("solver failure" in m for m in _errors(listener)), 20.0), node.text()
+        assert node.wait_for_log("solver failure, holding the last good state", 5.0)
+        held = listener.count("/aerostat/pose")
+        # no further pose: the simulator holds (a few in flight may still arrive)
+        assert not listener.wait_count("/aerostat/pose", held + 5, timeout=2.0)
+        answer = listener.call(Trigger, "/aerostat_node/reset", Trigger.Request())
+        assert answer.success and "back to trim" in answer.message
+        assert node.popen.poll() is None  # still running
+    finally:
+        listener.node.destroy_publisher(publisher)

@@ -23,8 +23,8 @@ import numpy as np
 from .cable import CableSolverError
 from .params import ParameterError, Params, flatten, load_params, parameter_specs, with_overrides
 from .scenarios import PrescribedMotion, Statistics, run_prescribed_motion, static_cable
+from .simulation import GroundClearanceError
 from .statics import StaticsError
-from .studies import GroundClearanceError
 from .system import CoupledSolverError, TrimError
 
 PROG = "tether-sim"

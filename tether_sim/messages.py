@@ -21,6 +21,8 @@ from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
+import numpy as np
+
 from .frames import ros_pose_twist
 from .telemetry import Telemetry
 
@@ -39,6 +41,7 @@ __all__ = [
     "Message",
     "NonFiniteError",
     "TopicInfo",
+    "check_telemetry",
     "check_wind",
     "clock_message",
     "diagnostics_message",
@@ -233,18 +236,8 @@ def clock_message(time_ns: int) -> Message:
     return ("rosgraph_msgs/msg/Clock", {"clock": stamp(time_ns)})
 
 
-def telemetry_messages(
-    tel: Telemetry, time_ns: int, topics: Iterable[str] | None = None
-) -> dict[str, Message]:
-    """The simulator's topics for one :class:`~tether_sim.telemetry.Telemetry`, keyed by relative name.
-
-    ``topics`` limits the output to some of 'aerostat/pose', 'aerostat/twist', 'aerostat/odom',
-    'tether/load', 'winch/load', 'tether/shape', 'tether/tension' (default: all). Raises
-    :class:`NonFiniteError` if any number is NaN or infinite.
-    """
-    wanted = set(TOPIC_BY_NAME) if topics is None else set(topics)
-    positions = tel.node_positions_m
-    tensions = tel.node_tensions_N
+def check_telemetry(tel: Telemetry) -> None:
+    """Raise :class:`NonFiniteError` if any number the simulator publishes is NaN or infinite."""
     _check_finite(
         "telemetry",
         (
@@ -257,8 +250,24 @@ def telemetry_messages(
             *tel.tether_force_on_anchor_N,
         ),
     )
-    _check_finite("tether node positions", (float(v) for v in positions.ravel()))
-    _check_finite("tether node tensions", (float(v) for v in tensions))
+    if not (np.all(np.isfinite(tel.node_positions_m)) and np.all(np.isfinite(tel.node_tensions_N))):
+        _check_finite("tether node positions", (float(v) for v in tel.node_positions_m.ravel()))
+        _check_finite("tether node tensions", (float(v) for v in tel.node_tensions_N))
+
+
+def telemetry_messages(
+    tel: Telemetry, time_ns: int, topics: Iterable[str] | None = None
+) -> dict[str, Message]:
+    """The simulator's topics for one :class:`~tether_sim.telemetry.Telemetry`, keyed by relative name.
+
+    ``topics`` limits the output to some of 'aerostat/pose', 'aerostat/twist', 'aerostat/odom',
+    'tether/load', 'winch/load', 'tether/shape', 'tether/tension' (default: all). Raises
+    :class:`NonFiniteError` if any number is NaN or infinite.
+    """
+    wanted = set(TOPIC_BY_NAME) if topics is None else set(topics)
+    check_telemetry(tel)
+    positions = tel.node_positions_m
+    tensions = tel.node_tensions_N
     rt = ros_pose_twist(tel.hull_position_m, tel.pitch_rad, tel.hull_velocity_mps, tel.body_velocity_mps,
                         tel.pitch_rate_radps)
     pose = {"position": _xyz(rt.position), "orientation": _quaternion(rt.orientation)}

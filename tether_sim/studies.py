@@ -9,7 +9,6 @@ from __future__ import annotations
 import math
 import os
 import time
-import warnings
 from collections.abc import Callable, Iterable, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
@@ -19,42 +18,16 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .cable import node_positions
-from .hull import air_data, body_to_ground
 from .linear import spectral_tension
 from .note import note_data
 from .params import Params, with_overrides
+from .simulation import GroundClearanceError, Simulation
 from .statics import StaticsError
-from .system import RECORD_COLUMNS, CoupledSolverError, CoupledSystem, TrimError
+from .system import CoupledSolverError, CoupledSystem, TrimError
 from .telemetry import Telemetry
-from .wind import WindField, wind_at_times
+from .wind import WindField
 
 Array = NDArray[np.float64]
-
-TIMESERIES_COLUMNS = (
-    "t_s",
-    "x_m",
-    "z_m",
-    "pitch_deg",
-    "u_mps",
-    "w_mps",
-    "q_degps",
-    "alpha_deg",
-    "tension_top_N",
-    "tension_ground_N",
-    "gust_w_mps",
-    "vx_mps",
-    "vz_mps",
-    "confluence_x_m",
-    "confluence_z_m",
-    "tether_angle_top_deg",
-    "tether_angle_ground_deg",
-    "top_gap_m",
-)
-"""Columns of ``timeseries.csv``: time; mass-centre position (ground frame); pitch (nose-up +);
-body velocities u (forward), w (down); pitch rate; angle of attack; tensions at the hull and at the
-anchor; the vertical gust at the hull's reference position; mass-centre velocity (ground frame);
-confluence point; tether tangent angles above the horizontal at both ends; and the distance
-between the tether's integrated top node and the hull's confluence point."""
 
 # Table 3 of the note (its one home: tether_sim/data/note_kari_32m.json, read by tether_sim.note):
 # 24 conditions (4.1 m/s is not run at 12.5 m/s), and the published rows
@@ -70,10 +43,6 @@ def table3_conditions() -> list[tuple[float, float]]:
     return _NOTE.table3_conditions
 
 
-class GroundClearanceError(RuntimeError):
-    """The moving tether passed below the anchor: the note's model has no ground."""
-
-
 @dataclass
 class RunResult:
     """Every step of one coupled run, and its summary."""
@@ -86,107 +55,6 @@ class RunResult:
         keys = list(self.columns)
         for i in range(len(self.columns["t_s"])):
             yield [float(self.columns[k][i]) for k in keys]
-
-
-def _record(system: CoupledSystem, wind: WindField, duration: float,
-            progress: Callable[[float], None] | None = None,
-            telemetry_sink: Callable[[Telemetry], None] | None = None,
-            start_time: float = 0.0) -> tuple[dict[str, Array], dict[str, Any]]:
-    """Step ``system`` from trim at ``start_time`` (s, a multiple of the step, <= 0) to ``duration``,
-    recording every step; also returns the ground report (how often, when first and how deep the
-    tether went below the anchor, with ``sim.below_anchor: warn``).
-
-    The steps run in compiled code (:meth:`CoupledSystem.run_recorded`) in chunks of
-    :data:`PROGRESS_STEPS`; with a ``telemetry_sink`` (a bag being written) they are taken one at a time.
-    """
-    dt = system.sim.dt
-    system.reset(start_time)
-    n_steps = max(1, math.ceil((duration - start_time) / dt - 1e-9))
-    step_ends = np.minimum(start_time + np.arange(1, n_steps + 1) * dt, duration)
-    rows = np.empty((n_steps + 1, len(RECORD_COLUMNS)))
-    fail = system.sim.below_anchor == "fail"
-    system.record(rows[0])
-    if telemetry_sink is not None:
-        telemetry_sink(system.telemetry())
-    _check_ground(rows[:1], fail)
-    k = 0
-    while k < n_steps:
-        if telemetry_sink is None:
-            k, _ = system.run_recorded(step_ends, rows, k, min(k + PROGRESS_STEPS, n_steps), stop_below_anchor=fail)
-        else:
-            system.step(float(step_ends[k]) - system.time)
-            k += 1
-            system.record(rows[k])
-            telemetry_sink(system.telemetry())
-        _check_ground(rows[k : k + 1], fail)
-        if progress is not None:
-            progress(k / n_steps)
-    return _columns(rows, wind, system), _ground_report(rows)
-
-
-PROGRESS_STEPS = 2000
-"""Steps a coupled run takes in compiled code between two progress reports."""
-
-
-def _check_ground(rows: Array, fail: bool) -> None:
-    """With ``sim.below_anchor: fail``, stop at a recorded level whose tether passes below the anchor."""
-    lowest = rows[:, RECORD_COLUMNS.index("lowest_node_m")]
-    if fail and lowest.size and float(lowest.min()) < 0.0:
-        i = int(np.argmin(lowest < 0.0)) if not (lowest < 0.0)[0] else 0
-        raise GroundClearanceError(
-            f"at t = {rows[i, 0]:.2f} s the tether runs {-lowest[i]:.2f} m below the anchor "
-            "(blown down; the model has no ground)"
-        )
-
-
-def _ground_report(rows: Array) -> dict[str, Any]:
-    """How often, when first and how deep the recorded levels went below the anchor (``warn``)."""
-    lowest = rows[:, RECORD_COLUMNS.index("lowest_node_m")]
-    below = lowest < 0.0
-    events = int(np.count_nonzero(below))
-    if events:
-        first = int(np.argmax(below))
-        warnings.warn(
-            f"at t = {rows[first, 0]:.2f} s the tether runs {-lowest[first]:.2f} m below the anchor "
-            "(blown down; the model has no ground); carrying on (sim.below_anchor: warn)",
-            stacklevel=3,
-        )
-    return {
-        "below_anchor_steps": events,
-        "below_anchor_first_s": float(rows[int(np.argmax(below)), 0]) if events else None,
-        "below_anchor_deepest_m": float(max(0.0, -lowest.min())) if lowest.size else 0.0,
-    }
-
-
-def _columns(rows: Array, wind: WindField, system: CoupledSystem) -> dict[str, Array]:
-    """The :data:`TIMESERIES_COLUMNS` from the recorded levels (:data:`tether_sim.system.RECORD_COLUMNS`)."""
-    r = {name: rows[:, i] for i, name in enumerate(RECORD_COLUMNS)}
-    t = r["t_s"]
-    states = rows[:, 1:7].T
-    wind_x, wind_z = wind_at_times(system.wind.kernel(), r["x_m"], r["z_m"], t)
-    alpha = air_data(states, np.vstack((wind_x, wind_z)))[0]
-    vx, vz = body_to_ground(r["theta_rad"], r["u_mps"], r["w_mps"])
-    values = {
-        "t_s": t,
-        "x_m": r["x_m"],
-        "z_m": r["z_m"],
-        "pitch_deg": np.degrees(r["theta_rad"]),
-        "u_mps": r["u_mps"],
-        "w_mps": r["w_mps"],
-        "q_degps": np.degrees(r["q_radps"]),
-        "alpha_deg": np.degrees(alpha),
-        "tension_top_N": r["tension_top_N"],
-        "tension_ground_N": r["tension_ground_N"],
-        "gust_w_mps": wind.vertical_gust_at_reference(t),
-        "vx_mps": vx,
-        "vz_mps": vz,
-        "confluence_x_m": r["confluence_x_m"],
-        "confluence_z_m": r["confluence_z_m"],
-        "tether_angle_top_deg": np.degrees(r["phi_top_rad"]),
-        "tether_angle_ground_deg": np.degrees(r["phi_ground_rad"]),
-        "top_gap_m": r["top_gap_m"],
-    }
-    return {name: np.ascontiguousarray(values[name], dtype=float) for name in TIMESERIES_COLUMNS}
 
 
 def _trim_summary(system: CoupledSystem) -> dict[str, float]:
@@ -234,7 +102,8 @@ def run_discrete(
     1 s before the front reaches the anchor), so that the whole tether meets the whole gust; the
     records include the lead-in. Otherwise it starts at t = 0.
     """
-    system = CoupledSystem.at_trim(params, kind="discrete")
+    simulation = Simulation(params, kind="discrete")
+    system = simulation.system
     wind = system.wind
     assert isinstance(wind, WindField) and wind.gust is not None
     start_time = 0.0
@@ -243,7 +112,8 @@ def run_discrete(
         if front_at_anchor < 1.0:
             start_time = -math.ceil((1.0 - front_at_anchor) / params.sim.dt) * params.sim.dt
     started = time.perf_counter()
-    columns, ground_report = _record(system, wind, duration, progress, telemetry_sink, start_time)
+    columns = simulation.run(duration, start_time, progress, telemetry_sink)
+    ground_report = simulation.ground.as_dict()
     tension = columns["tension_top_N"]
     i_max, i_min = int(np.argmax(tension)), int(np.argmin(tension))
     summary = {
@@ -296,11 +166,13 @@ def run_turbulence(
 ) -> RunResult:
     """Von Karman turbulence of ``params.turbulence`` for ``turbulence.duration`` seconds, from trim."""
     duration = params.turbulence.duration
-    system = CoupledSystem.at_trim(params, kind="turbulence")
+    simulation = Simulation(params, kind="turbulence")
+    system = simulation.system
     wind = system.wind
     assert isinstance(wind, WindField) and wind.turbulence is not None
     started = time.perf_counter()
-    columns, ground_report = _record(system, wind, duration, progress, telemetry_sink)
+    columns = simulation.run(duration, 0.0, progress, telemetry_sink)
+    ground_report = simulation.ground.as_dict()
     top, ground = columns["tension_top_N"], columns["tension_ground_N"]
     series = wind.turbulence.vertical
     summary = {

@@ -1,0 +1,118 @@
+"""The simulation loop every front end shares (tether_sim.simulation): ground policy, failures, streamed wind.
+
+The node translates messages to these calls; what it must never do (publish NaN, step past a
+failure, run below the anchor with ``sim.below_anchor: fail``) is decided here and tested here.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import warnings
+
+import numpy as np
+import pytest
+
+from tether_sim.params import load_params
+from tether_sim.simulation import GroundClearanceError, Simulation, StreamedSimulation
+
+PRESET = "config/kari_32m_note_trim.yaml"
+# A strong, long down-gust over the low-flying preset's tether: it reaches below the anchor about
+# 21 s after the gust's onset at the hull (15 m below at the deepest; measured with 'warn').
+DIP = {"gust.speed": -15.0, "gust.length": 400.0, "wind.speed": 12.5, "gust.start": 2.0}
+
+
+def _dip(policy: str) -> Simulation:
+    return Simulation(load_params(PRESET, overrides={**DIP, "sim.below_anchor": policy}), kind="discrete")
+
+
+def test_below_anchor_fail_stops_every_front_end():
+    # studies: a recorded run stops with the error
+    with pytest.raises(GroundClearanceError, match="below the anchor"):
+        _dip("fail").run(40.0)
+    # step by step (the node's path): advance() holds the last state above ground and reports why
+    simulation = _dip("fail")
+    last = None
+    while (telemetry := simulation.advance()) is not None:
+        last = telemetry
+        assert simulation.time < 40.0
+    assert "below the anchor" in simulation.failure
+    assert last is not None and float(np.min(last.node_positions_m[1:, 1])) >= 0.0
+    held = simulation.time
+    assert simulation.advance() is None and simulation.time == held  # held until reset
+    simulation.reset()
+    assert simulation.failure == "" and simulation.time == 0.0
+
+
+def test_below_anchor_warn_counts_and_carries_on():
+    simulation = _dip("warn")
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        columns = simulation.run(40.0)
+    report = simulation.ground.as_dict()
+    assert len(caught) == 1 and "carrying on" in str(caught[0].message)
+    assert report["below_anchor_steps"] > 0 and report["below_anchor_deepest_m"] > 1.0
+    assert columns["t_s"][-1] == pytest.approx(40.0)  # ran to the end
+
+
+def test_solver_failure_holds_the_last_good_state():
+    # one Newton iteration and no subdivision: the first step away from equilibrium cannot converge
+    params = load_params(overrides={"sim.newton_max_iterations": 1, "sim.max_subdivisions": 0, "gust.start": 0.0})
+    simulation = Simulation(params, kind="discrete")
+    while True:
+        state, time = simulation.system.state_vector, simulation.time  # the last good state
+        if simulation.advance() is None:
+            break
+        assert simulation.time < 60.0
+    assert "solver failure" in simulation.failure
+    assert simulation.time == time and np.array_equal(simulation.system.state_vector, state)
+    assert simulation.advance() is None and simulation.time == time
+
+
+def test_a_non_finite_state_is_never_returned(monkeypatch):
+    simulation = Simulation(load_params(), kind="discrete")
+    assert simulation.advance() is not None
+    before = simulation.system.state_vector, simulation.time
+    real = simulation.system.telemetry
+    monkeypatch.setattr(simulation.system, "telemetry", lambda: dataclasses.replace(real(), pitch_rad=math.nan))
+    assert simulation.advance() is None and "non-finite" in simulation.failure
+    assert simulation.time == before[1] and np.array_equal(simulation.system.state_vector, before[0])
+
+
+def test_streamed_wind_refusals_and_the_fast_lockstep():
+    core = StreamedSimulation(load_params())
+    dt = core.simulation.dt
+    published, announced = [], []
+
+    def publish(telemetry, steps):
+        published.append((steps, telemetry.time_s))
+        return True
+
+    core.pump(publish, announced.append, lambda: False)
+    assert published == [] and announced == []  # no wind at t = 0 yet: nothing happens
+    core.receive(0.0, 20.0, 0.0)
+    core.pump(publish, announced.append, lambda: False)
+    assert published == [(0, 0.0)] and announced == [pytest.approx(dt)]  # step 0, then the clock of step 1
+    with pytest.raises(ValueError, match="not after the last sample"):
+        core.receive(0.0, 20.0, 0.0)
+    core.refuse(0.0, "stamp not after the last sample")
+    for k in range(1, 4):
+        core.receive(k * dt, 20.0, 0.5)
+        core.pump(publish, announced.append, lambda: False)
+    # exactly one step per sample, in order, each announced before it is taken
+    assert [steps for steps, _ in published] == [0, 1, 2, 3]
+    assert [t for _, t in published] == pytest.approx([0.0, dt, 2 * dt, 3 * dt])
+    assert announced == pytest.approx([k * dt for k in range(1, 5)])
+    statuses = {s.name.split(": ")[1]: s for s in core.statuses("aerostat_node", "fast", None, 0)}
+    assert statuses["wind input"].values["refused"] == "1" and statuses["wind input"].values["received"] == "5"
+
+
+def test_streamed_record_stays_bounded():
+    core = StreamedSimulation(load_params())
+    dt = core.simulation.dt
+    for k in range(1200):  # 120 s of samples at the step rate
+        core.receive(k * dt, 20.0, 0.0)
+        assert core.advance() is not None
+    # kept: what the tether can still need (the hull's delay, 1.5 times over, plus 10 s) and no more
+    needed = 1.5 * core.x_hull / core.convection_speed + 10.0
+    assert len(core.wind) * dt <= needed + 50 * dt + 2 * dt

@@ -1,0 +1,412 @@
+"""The simulation loop every front end shares: parameters -> wind -> coupled system -> steps -> outputs.
+
+:class:`Simulation` is the one place that
+
+* trims the aerostat and builds its wind (:meth:`tether_sim.system.CoupledSystem.at_trim`, which
+  picks the frozen field's convection speed: the mean wind at the trimmed hull);
+* takes the steps (the compiled :func:`tether_sim.step.implicit_step`, subdivided on failure by
+  :func:`tether_sim.step.advance_subdivided`, the state restored when even that fails);
+* enforces ``sim.below_anchor`` after every step, for the command line, the studies and the node
+  alike (``fail``: :class:`GroundClearanceError`; ``warn``: counted, warned once, carried on);
+* produces the telemetry and the values behind ``/diagnostics``, and resets to trim.
+
+:class:`StreamedSimulation` is the same loop driven by a wind measured at the anchor and arriving
+sample by sample (the aerostat node's ``/wind``): it owns the streamed record and the policies that
+go with it (which samples are refused, how much history is kept, when a step may be taken in fast
+mode). Neither imports ROS: the node only translates messages and parameters to these calls.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .hull import air_data, body_to_ground
+from .messages import ERROR, OK, WARN, DiagnosticStatus, NonFiniteError, check_telemetry
+from .params import Params
+from .system import RECORD_COLUMNS, CoupledSolverError, CoupledSystem, TrimState
+from .telemetry import Telemetry
+from .wind import MeanWind, StreamingWind, WindModel, wind_at_times
+
+Array = NDArray[np.float64]
+
+TIMESERIES_COLUMNS = (
+    "t_s",
+    "x_m",
+    "z_m",
+    "pitch_deg",
+    "u_mps",
+    "w_mps",
+    "q_degps",
+    "alpha_deg",
+    "tension_top_N",
+    "tension_ground_N",
+    "gust_w_mps",
+    "vx_mps",
+    "vz_mps",
+    "confluence_x_m",
+    "confluence_z_m",
+    "tether_angle_top_deg",
+    "tether_angle_ground_deg",
+    "top_gap_m",
+)
+"""Columns of a recorded run (``timeseries.csv``): time; mass-centre position (ground frame); pitch
+(nose-up +); body velocities u (forward), w (down); pitch rate; angle of attack; tensions at the hull
+and at the anchor; the vertical gust at the hull's reference position; mass-centre velocity (ground
+frame); confluence point; tether tangent angles above the horizontal at both ends; and the distance
+between the tether's integrated top node and the hull's confluence point."""
+
+PROGRESS_STEPS = 2000
+"""Steps a recorded run takes in compiled code between two progress reports."""
+
+_LOWEST = RECORD_COLUMNS.index("lowest_node_m")
+
+
+class GroundClearanceError(RuntimeError):
+    """The moving tether passed below the anchor (``sim.below_anchor: fail``): the note's model has no ground."""
+
+
+@dataclass
+class GroundReport:
+    """How often, when first and how deep the tether went below the anchor (``sim.below_anchor: warn``)."""
+
+    levels: int = 0
+    first_s: float | None = None
+    deepest_m: float = 0.0
+
+    def as_dict(self) -> dict[str, Any]:
+        return {
+            "below_anchor_steps": self.levels,
+            "below_anchor_first_s": self.first_s,
+            "below_anchor_deepest_m": self.deepest_m,
+        }
+
+
+class Simulation:
+    """The aerostat on its tether, from trim, stepped at ``sim.dt`` (see the module docstring).
+
+    ``wind``: any :class:`~tether_sim.wind.WindModel`; without one, the wind of ``params`` of the
+    given ``kind`` ('none', 'discrete', 'turbulence'), its reference at the trimmed hull.
+    """
+
+    def __init__(self, params: Params, wind: WindModel | None = None, kind: str = "none") -> None:
+        self.params = params
+        self.system = CoupledSystem.at_trim(params, wind=wind, kind=kind)
+        self.dt = params.sim.dt
+        self.fail_below_anchor = params.sim.below_anchor == "fail"
+        self.ground = GroundReport()
+        self.failure = ""
+        self._row = np.zeros(len(RECORD_COLUMNS))
+
+    # -- state ----------------------------------------------------------------------------
+    @property
+    def time(self) -> float:
+        """Simulated time (s)."""
+        return self.system.time
+
+    @property
+    def steps(self) -> int:
+        """Whole steps since t = 0."""
+        return round(self.system.time / self.dt)
+
+    @property
+    def trim(self) -> TrimState:
+        return self.system.trim
+
+    @property
+    def wind(self) -> WindModel:
+        return self.system.wind
+
+    def set_wind(self, wind: WindModel) -> None:
+        self.system.set_wind(wind)
+
+    def reset(self, start_time: float = 0.0) -> None:
+        """Back to trim at ``start_time`` (s); forgets a failure and the ground report."""
+        self.system.reset(start_time)
+        self.ground = GroundReport()
+        self.failure = ""
+
+    # -- stepping -------------------------------------------------------------------------
+    def step(self, dt: float | None = None) -> None:
+        """One step (default ``sim.dt``), then the ground policy.
+
+        Raises :class:`~tether_sim.system.CoupledSolverError` (state unchanged) or, with
+        ``sim.below_anchor: fail``, :class:`GroundClearanceError` (the step is taken).
+        """
+        self.system.step(dt)
+        self.system.record(self._row)
+        self._check_ground(self._row[None, :])
+
+    def advance(self) -> Telemetry | None:
+        """:meth:`step` for a front end that must keep running: the telemetry, or None after a failure.
+
+        A solver failure, a pass below the anchor (``fail``) or a non-finite state sets
+        :attr:`failure` (the reason) and holds the last good state until :meth:`reset`.
+        """
+        if self.failure:
+            return None
+        saved = self.system.state_vector, self.system.time
+        try:
+            self.step()
+            telemetry = self.system.telemetry()
+            check_telemetry(telemetry)
+        except CoupledSolverError as exc:
+            self.failure = f"solver failure, holding the last good state (t = {self.time:.3f} s): {exc}"
+            return None
+        except (GroundClearanceError, NonFiniteError) as exc:
+            self.system.state_vector, self.system.time = saved
+            kind = "non-finite state, nothing published" if isinstance(exc, NonFiniteError) else "below the anchor"
+            self.failure = f"{kind}, holding the last good state (t = {self.time:.3f} s): {exc}"
+            return None
+        return telemetry
+
+    def telemetry(self) -> Telemetry:
+        """Everything the simulator reports now (:class:`~tether_sim.telemetry.Telemetry`)."""
+        return self.system.telemetry()
+
+    def diagnostics(self) -> dict[str, str]:
+        """The simulator's figures for ``/diagnostics`` (strings)."""
+        stats = self.system.stats
+        return {
+            "time_s": f"{self.time:.3f}",
+            "dt_s": f"{self.dt:g}",
+            "steps": str(stats.steps),
+            "newton_iterations": str(stats.newton_iterations),
+            "subdivisions": str(stats.subdivisions),
+            "below_anchor_steps": str(self.ground.levels),
+            "below_anchor_deepest_m": f"{self.ground.deepest_m:.2f}",
+        }
+
+    # -- recorded runs (the studies) ------------------------------------------------------
+    def run(self, duration: float, start_time: float = 0.0, progress: Callable[[float], None] | None = None,
+            telemetry_sink: Callable[[Telemetry], None] | None = None) -> dict[str, Array]:
+        """From trim at ``start_time`` (s, <= 0, a whole number of steps) to ``duration`` (s), every level recorded.
+
+        Returns the :data:`TIMESERIES_COLUMNS`; :attr:`ground` has the ground report. The steps run
+        in compiled code (:meth:`~tether_sim.system.CoupledSystem.run_recorded`) in chunks of
+        :data:`PROGRESS_STEPS`; with a ``telemetry_sink`` (a bag being written) one at a time.
+        """
+        system = self.system
+        self.reset(start_time)
+        n_steps = max(1, math.ceil((duration - start_time) / self.dt - 1e-9))
+        step_ends = np.minimum(start_time + np.arange(1, n_steps + 1) * self.dt, duration)
+        rows = np.empty((n_steps + 1, len(RECORD_COLUMNS)))
+        system.record(rows[0])
+        if telemetry_sink is not None:
+            telemetry_sink(system.telemetry())
+        self._check_ground(rows[:1])
+        k = 0
+        while k < n_steps:
+            if telemetry_sink is None:
+                first = k
+                k, _ = system.run_recorded(step_ends, rows, k, min(k + PROGRESS_STEPS, n_steps),
+                                           stop_below_anchor=self.fail_below_anchor)
+                self._check_ground(rows[first + 1 : k + 1])
+            else:
+                system.step(float(step_ends[k]) - system.time)
+                k += 1
+                system.record(rows[k])
+                self._check_ground(rows[k : k + 1])
+                telemetry_sink(system.telemetry())
+            if progress is not None:
+                progress(k / n_steps)
+        return self._columns(rows)
+
+    def _check_ground(self, rows: Array) -> None:
+        """The ground policy on recorded levels: count them (``warn``, warned once) or stop (``fail``)."""
+        lowest = rows[:, _LOWEST]
+        below = np.flatnonzero(lowest < 0.0)
+        if below.size == 0:
+            return
+        i = int(below[0])
+        message = (
+            f"at t = {rows[i, 0]:.2f} s the tether runs {-lowest[i]:.2f} m below the anchor "
+            "(blown down; the model has no ground)"
+        )
+        if self.fail_below_anchor:
+            raise GroundClearanceError(message)
+        if self.ground.levels == 0:
+            warnings.warn(message + "; carrying on (sim.below_anchor: warn)", stacklevel=3)
+            self.ground.first_s = float(rows[i, 0])
+        self.ground.levels += int(below.size)
+        self.ground.deepest_m = max(self.ground.deepest_m, float(-lowest[below].min()))
+
+    def _columns(self, rows: Array) -> dict[str, Array]:
+        """The :data:`TIMESERIES_COLUMNS` from the recorded levels (:data:`~tether_sim.system.RECORD_COLUMNS`)."""
+        r = {name: rows[:, i] for i, name in enumerate(RECORD_COLUMNS)}
+        t = r["t_s"]
+        wind_x, wind_z = wind_at_times(self.wind.kernel(), r["x_m"], r["z_m"], t)
+        alpha = air_data(rows[:, 1:7].T, np.vstack((wind_x, wind_z)))[0]
+        vx, vz = body_to_ground(r["theta_rad"], r["u_mps"], r["w_mps"])
+        values = {
+            "pitch_deg": np.degrees(r["theta_rad"]),
+            "q_degps": np.degrees(r["q_radps"]),
+            "alpha_deg": np.degrees(alpha),
+            "gust_w_mps": self.wind.vertical_gust_at_reference(t),
+            "vx_mps": vx,
+            "vz_mps": vz,
+            "tether_angle_top_deg": np.degrees(r["phi_top_rad"]),
+            "tether_angle_ground_deg": np.degrees(r["phi_ground_rad"]),
+        }
+        return {name: np.ascontiguousarray(values.get(name, r.get(name)), dtype=float) for name in TIMESERIES_COLUMNS}
+
+
+class StreamedSimulation:
+    """A :class:`Simulation` driven by the wind measured at the anchor, sample by sample (``/wind``).
+
+    The record (:class:`~tether_sim.wind.StreamingWind`) is carried downwind to the hull and along the
+    tether at the mean wind at the trimmed hull. Policies:
+
+    * :meth:`receive` refuses a sample not later than the last one (and a front end refuses malformed
+      ones first); after a refusal the simulator may step up to the refused stamp on the last good wind;
+    * in fast mode a step to ``t`` is taken only once a sample at or after ``t`` is held
+      (:meth:`wind_ready`), so a run is reproducible whatever the timing; :meth:`pump` is that
+      lockstep protocol;
+    * every 50 steps the record forgets what no tether node can need any more (:meth:`advance`).
+    """
+
+    HISTORY_EVERY_STEPS = 50
+
+    def __init__(self, params: Params) -> None:
+        self.simulation = Simulation(params)
+        self.params = params
+        self.x_hull = float(self.simulation.system.X[0])
+        self.mean = MeanWind.from_params(params.wind)
+        self.convection_speed = float(self.mean.speed_at(float(self.simulation.system.X[1])))
+        self.received = 0
+        self.refused = 0
+        self.last_refusal = ""
+        self._refused_reported = 0
+        self.initial_published = False
+        self._new_wind()
+
+    def _new_wind(self) -> None:
+        self.wind = StreamingWind(self.mean, convection_speed=self.convection_speed, reference_x=self.x_hull,
+                                  gusts_on_tether=self.params.wind.gusts_on_tether)
+        self.simulation.set_wind(self.wind)
+        self._refused_until = -math.inf
+
+    @property
+    def time(self) -> float:
+        return self.simulation.time
+
+    @property
+    def failure(self) -> str:
+        return self.simulation.failure
+
+    # -- the wind ---------------------------------------------------------------------------
+    def receive(self, t: float, wind_x: float, wind_z: float) -> None:
+        """Add the sample (m/s) measured at ``t`` (s, simulation time).
+
+        Raises ValueError naming the reason if it is refused (out of range, or not after the last
+        sample); the caller then books it with :meth:`refuse`.
+        """
+        if not self.wind.append(t, wind_x, wind_z):
+            raise ValueError(f"stamp {t:.3f} s is not after the last sample ({self.wind.latest_time:.3f} s)")
+        self.received += 1
+
+    def refuse(self, t: float, reason: str) -> None:
+        """Book a refused sample stamped ``t`` (s): the simulator may step past it on the last good wind."""
+        self.received += 1
+        self.refused += 1
+        self.last_refusal = reason
+        if math.isfinite(t):
+            self._refused_until = max(self._refused_until, t)
+
+    def wind_ready(self, t: float) -> bool:
+        """True when the wind at the anchor up to ``t`` (s) is final (held, or refused past ``t``)."""
+        return self.wind.covers(t) or self._refused_until >= t - 1e-9
+
+    def shift_origin(self, shift: float) -> None:
+        """Real time: step 0 is now, ``shift`` s after the node's start; the samples move to the new time axis."""
+        old = self.wind
+        self._new_wind()
+        for t, wx, wz in zip(old.time[: len(old)], old.wind_x[: len(old)], old.wind_z[: len(old)], strict=True):
+            self.wind.append(float(t) - shift, float(wx), float(wz))
+
+    # -- stepping ---------------------------------------------------------------------------
+    def advance(self) -> Telemetry | None:
+        """One step (:meth:`Simulation.advance`), then the record's history policy."""
+        telemetry = self.simulation.advance()
+        if telemetry is not None and self.simulation.steps % self.HISTORY_EVERY_STEPS == 0:
+            reach = max(abs(float(self.simulation.system.X[0])), self.x_hull)
+            self.wind.discard_before(self.time - 1.5 * reach / self.convection_speed - 10.0)
+        return telemetry
+
+    def pump(self, publish: Callable[[Telemetry, int], bool], announce: Callable[[float], None],
+             finished: Callable[[], bool]) -> None:
+        """Fast mode: take every step whose wind is held, publishing each; announce the next step's time.
+
+        ``publish(telemetry, steps)`` returns False to stop; ``announce(t)`` publishes the clock of the
+        step to ``t`` (s) before it is taken; ``finished()`` is True when the run is over.
+        """
+        dt = self.simulation.dt
+        while not self.failure:
+            steps = self.simulation.steps
+            if steps == 0 and not self.initial_published:
+                if not self.wind_ready(0.0):
+                    return
+                self.initial_published = True
+                if not publish(self.simulation.telemetry(), 0) or finished():
+                    return
+                announce(dt)
+                continue
+            if not self.wind_ready((steps + 1) * dt):
+                return
+            telemetry = self.advance()
+            if telemetry is None or not publish(telemetry, steps + 1) or finished():
+                return
+            announce((steps + 2) * dt)
+
+    def reset(self, restart_wind: bool) -> None:
+        """Back to trim at t = 0; ``restart_wind``: forget the record too (fast mode: the clock restarts)."""
+        self.simulation.reset()
+        if restart_wind:
+            self._new_wind()
+        self._refused_until = -math.inf
+        self.initial_published = False
+
+    def statuses(self, name: str, mode: str, pacing: dict[str, str] | None, overruns: int) -> list[DiagnosticStatus]:
+        """The simulator's and the wind input's statuses for ``/diagnostics`` (``name``: the node's)."""
+        values = {"mode": mode, **self.simulation.diagnostics()}
+        if pacing is not None:
+            values.update(pacing)
+            level = WARN if overruns else OK
+            message = f"real time, {overruns} overruns in {pacing.get('steps', '0')} steps"
+        else:
+            level, message = OK, "fast mode (simulated time on /clock)"
+        if self.failure:
+            level, message = ERROR, self.failure
+        fresh = self.refused - self._refused_reported
+        self._refused_reported = self.refused
+        latest = self.wind.latest_time
+        return [
+            DiagnosticStatus(level, f"{name}: simulator", message, values=values),
+            DiagnosticStatus(
+                WARN if fresh else OK,
+                f"{name}: wind input",
+                f"{fresh} /wind messages refused since the last report" if fresh else "ok",
+                values={
+                    "received": str(self.received),
+                    "refused": str(self.refused),
+                    "last_refusal": self.last_refusal,
+                    "latest_sample_time_s": "none" if latest is None else f"{latest:.3f}",
+                },
+            ),
+        ]
+
+
+__all__ = [
+    "PROGRESS_STEPS",
+    "TIMESERIES_COLUMNS",
+    "GroundClearanceError",
+    "GroundReport",
+    "Simulation",
+    "StreamedSimulation",
+]
