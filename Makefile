@@ -11,7 +11,7 @@ ROS_STAMP := $(VENV)/.installed-ros
 
 .PHONY: run test bench clean
 
-$(STAMP): requirements.txt requirements-dev.txt setup.py
+$(STAMP): requirements.txt requirements-dev.txt requirements-dask.txt setup.py
 	$(PYTHON) -m venv $(VENV)
 	$(PIP) -r requirements-dev.txt
 	$(PIP) --no-deps -e .

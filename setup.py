@@ -22,7 +22,9 @@ setup(
     # The ROS-free core's needs (mcap writes the bags, pure Python); versions are pinned in
     # requirements.txt. ROS 2 itself (rclpy, the message packages) comes from the distribution in a
     # colcon workspace, or from requirements-ros.txt (PyPI wheels); it is never installed from here.
-    install_requires=["numpy", "scipy", "pyyaml", "matplotlib", "mcap", "mcap-ros2-support"],
+    install_requires=["numpy", "scipy", "pyyaml", "matplotlib", "mcap", "mcap-ros2-support", "tqdm"],
+    # optional: the multi-run studies on a Dask distributed cluster (--scheduler); pinned in requirements-dask.txt
+    extras_require={"dask": ["dask==2026.8.0", "distributed==2026.8.0"]},
     zip_safe=True,
     entry_points={
         "console_scripts": [

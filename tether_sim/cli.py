@@ -12,7 +12,6 @@ import argparse
 import csv
 import json
 import math
-import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -21,6 +20,7 @@ from typing import Any
 import numpy as np
 
 from .cable import CableSolverError
+from .parallel import DaskUnavailableError, SchedulerAddressError, SchedulerError, fraction_bar
 from .params import ParameterError, Params, flatten, load_params, parameter_specs, with_overrides
 from .scenarios import PrescribedMotion, Statistics, run_prescribed_motion, static_cable
 from .statics import StaticsError
@@ -113,6 +113,21 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _add_parallel(parser: argparse.ArgumentParser) -> None:
+    """--jobs N | --scheduler ADDRESS: where the independent runs of a study go (tether_sim/parallel.py)."""
+    where = parser.add_mutually_exclusive_group()
+    where.add_argument("--jobs", type=int, metavar="N",
+                       help="local parallel processes; default: the number of cores (1: in this process)")
+    where.add_argument("--scheduler", metavar="ADDRESS",
+                       help="run on the Dask distributed cluster of this scheduler, e.g. tcp://127.0.0.1:8786 "
+                            "(needs the optional extra: pip install 'tether_sim[dask]')")
+
+
+def _check_jobs(args: argparse.Namespace) -> None:
+    if getattr(args, "jobs", None) is not None and args.jobs < 1:
+        raise UsageError(f"--jobs {args.jobs}: expected at least 1")
+
+
 def _add_turbulence_condition(parser: argparse.ArgumentParser, duration_help: str) -> None:
     """--wind, --sigma, --duration: one turbulence condition (turbulence and spectral)."""
     parser.add_argument("--wind", type=_finite, metavar="U", help="mean wind (m/s); default: wind.speed")
@@ -172,6 +187,7 @@ def _add_study_commands(commands: Any) -> None:
     _add_turbulence_condition(turbulence, "run length (s); default turbulence.duration")
     turbulence.add_argument("--seed", type=int, metavar="K", help="random seed; default turbulence.seed")
     turbulence.add_argument("--seeds", type=int, default=1, metavar="N", help="ensemble of N seeds (default 1)")
+    _add_parallel(turbulence)
     turbulence.add_argument("--out", metavar="DIR", required=True, help="output directory (created)")
     turbulence.add_argument(
         "--bag", metavar="FILE", help="also write the suite's topics to this MCAP bag (no ROS needed; single seed)"
@@ -184,12 +200,13 @@ def _add_study_commands(commands: Any) -> None:
         help="the note's 24 turbulence conditions in parallel, compared with the published rows",
         description=(
             "All 24 conditions of the note's Table 3 (sigma_w 0.9-4.1 m/s x mean wind 12.5-32.5 m/s, 4.1 not at "
-            "12.5), one process per core. Writes DIR/table3.csv, DIR/table3.json and DIR/table3.png."
+            "12.5), one process per core (or on a Dask cluster: --scheduler). Writes DIR/table3.csv, DIR/table3.json "
+            "and DIR/table3.png."
         ),
     )
     table3.add_argument("--out", metavar="DIR", required=True, help="output directory (created)")
     table3.add_argument("--duration", type=_finite, default=3600.0, metavar="T", help="run length (s); default 3600")
-    table3.add_argument("--jobs", type=int, metavar="N", help="parallel processes; default: the number of cores")
+    _add_parallel(table3)
     _add_common(table3)
     table3.set_defaults(handler=_cmd_table3)
 
@@ -223,29 +240,13 @@ def _add_study_commands(commands: Any) -> None:
     )
     figures.add_argument("--out", metavar="DIR", required=True, help="output directory (created)")
     figures.add_argument("--duration", type=_finite, default=50.0, metavar="T", help="run length (s); default 50")
-    figures.add_argument("--jobs", type=int, metavar="N", help="parallel processes; default: the number of cores")
+    _add_parallel(figures)
     _add_common(figures)
     figures.set_defaults(handler=_cmd_figures)
 
 
 def _load(args: argparse.Namespace) -> Params:
     return load_params(args.config, args.set)
-
-
-def _progress_printer(label: str) -> Any:
-    """A progress callback writing a percentage to stderr (only when stderr is a terminal)."""
-    if not sys.stderr.isatty():
-        return None
-    last = [-1]
-
-    def show(fraction: float) -> None:
-        percent = int(100 * min(max(fraction, 0.0), 1.0))
-        if percent != last[0]:
-            last[0] = percent
-            end = "\n" if percent == 100 else ""
-            print(f"\r{label}: {percent:3d}%", end=end, file=sys.stderr, flush=True)
-
-    return show
 
 
 def _cmd_cable(args: argparse.Namespace) -> dict[str, Any]:
@@ -271,9 +272,8 @@ def _cmd_cable(args: argparse.Namespace) -> dict[str, Any]:
         raise UsageError(f"--{'heave' if args.heave else 'surge'}: {exc}") from None
     if not 0.0 < args.duration <= 1.0e6:
         raise UsageError(f"--duration {args.duration:g}: expected a number of seconds in (0, 1e6]")
-    result = run_prescribed_motion(
-        params, (X, Z), wind, motion, args.duration, progress=None if args.json else _progress_printer("cable")
-    )
+    with fraction_bar("cable", args.duration, enabled=not args.json) as bar:
+        result = run_prescribed_motion(params, (X, Z), wind, motion, args.duration, progress=bar)
     summary = _static_summary(result.static)
     summary.update(
         {
@@ -340,7 +340,8 @@ def _cmd_discrete(args: argparse.Namespace) -> dict[str, Any]:
     out = _out_dir(args.out)
     recorded: list[Any] = []
     sink = recorded.append if args.bag else None
-    result = run_discrete(params, args.duration, progress=_progress_printer("discrete"), telemetry_sink=sink)
+    with fraction_bar("discrete", args.duration) as bar:
+        result = run_discrete(params, args.duration, progress=bar, telemetry_sink=sink)
     _write_csv(out / "timeseries.csv", result)
     _write_json(out / "summary.json", result.summary)
     plot_discrete(result, out / "fig2.png")
@@ -359,7 +360,7 @@ def _write_bag(path: str, recorded: list[Any], params: Params) -> dict[str, Any]
 
 def _cmd_turbulence(args: argparse.Namespace) -> dict[str, Any]:
     from .plots import plot_turbulence
-    from .studies import ensemble_summary, run_turbulence, turbulence_params
+    from .studies import ensemble_summary, run_turbulence, run_turbulence_seeds, turbulence_params
 
     base = _study_params(args)
     wind = base.wind.speed if args.wind is None else args.wind
@@ -370,25 +371,27 @@ def _cmd_turbulence(args: argparse.Namespace) -> dict[str, Any]:
         raise UsageError(f"--seeds {args.seeds}: expected a number of runs >= 1")
     if args.bag and args.seeds > 1:
         raise UsageError("--bag records one run: use it without --seeds")
+    _check_jobs(args)
+    params = turbulence_params(base, wind, sigma, duration, seed)
     out = _out_dir(args.out)
-    summaries = []
-    for k in range(args.seeds):
-        params = turbulence_params(base, wind, sigma, duration, seed + k)
-        run_dir = out if args.seeds == 1 else _out_dir(str(out / f"seed_{seed + k}"))
+    if args.seeds == 1:
         recorded: list[Any] = []
-        result = run_turbulence(
-            params,
-            progress=_progress_printer(f"turbulence seed {seed + k}"),
-            telemetry_sink=recorded.append if args.bag else None,
-        )
+        with fraction_bar(f"turbulence seed {seed}", duration) as bar:
+            result = run_turbulence(params, progress=bar, telemetry_sink=recorded.append if args.bag else None)
         if args.bag:
             result.summary["bag"] = _write_bag(args.bag, recorded, params)
+        _write_csv(out / "timeseries.csv", result)
+        _write_json(out / "summary.json", result.summary)
+        plot_turbulence(result, out / "turbulence.png")
+        return result.summary
+    seeds = [seed + k for k in range(args.seeds)]
+    results = run_turbulence_seeds(params, seeds, args.jobs, scheduler=args.scheduler)
+    for k, result in zip(seeds, results, strict=True):
+        run_dir = _out_dir(str(out / f"seed_{k}"))
         _write_csv(run_dir / "timeseries.csv", result)
         _write_json(run_dir / "summary.json", result.summary)
         plot_turbulence(result, run_dir / "turbulence.png")
-        summaries.append(result.summary)
-    if args.seeds == 1:
-        return summaries[0]
+    summaries = [r.summary for r in results]
     ensemble = {"runs": summaries, "ensemble": ensemble_summary(summaries)}
     _write_json(out / "summary.json", ensemble)
     return ensemble["ensemble"]
@@ -401,17 +404,9 @@ def _cmd_table3(args: argparse.Namespace) -> dict[str, Any]:
     params = _load(args)
     if not 0.0 < args.duration <= 1.0e6:
         raise UsageError(f"--duration {args.duration:g}: expected a number of seconds in (0, 1e6]")
-    if args.jobs is not None and args.jobs < 1:
-        raise UsageError(f"--jobs {args.jobs}: expected at least 1")
+    _check_jobs(args)
     out = _out_dir(args.out)
-
-    def progress(done: int, total: int, elapsed: float) -> None:
-        eta = elapsed / done * (total - done)
-        bar = "#" * int(30 * done / total)
-        print(f"\rtable3 [{bar:30s}] {done}/{total} runs, {elapsed:6.0f} s, ~{eta:5.0f} s left",
-              end="\n" if done == total else "", file=sys.stderr, flush=True)
-
-    rows = run_table3(params, args.duration, args.jobs, progress)
+    rows = run_table3(params, args.duration, args.jobs, scheduler=args.scheduler)
     columns = ["gust_sigma_target_mps", "wind_mps", "gust_sigma_simulated_mps", "tension_top_mean_N",
                "tension_top_std_N", "published_gust_sigma_simulated_mps", "published_tension_top_mean_N",
                "published_tension_top_std_N", "tension_top_trim_N", "tension_top_max_N", "tension_top_min_N",
@@ -499,12 +494,12 @@ def _cmd_figures(args: argparse.Namespace) -> dict[str, Any]:
     from .studies import run_discrete_sweep
 
     params = _load(args)
+    _check_jobs(args)
     out = _out_dir(args.out)
     hull_length = params.hull.length
     lengths = [f * hull_length for f in (0.5, 1.0, 1.5, 2.0, 3.0, 4.0, 5.0, 6.0, 8.0)]
     moduli = [1e9, 2e9, 4e9, 8e9, 16.3e9, 25e9]
-    jobs = args.jobs or os.cpu_count() or 1
-    reference = run_discrete_sweep(params, "gust.length", [params.gust.length], args.duration, 1)[0]
+    reference = run_discrete_sweep(params, "gust.length", [params.gust.length], args.duration, 1, progress=False)[0]
     _write_csv(out / "fig2_timeseries.csv", reference)
     plot_discrete(reference, out / "fig2.png")
     summary: dict[str, Any] = {"fig2": {k: reference.summary[k] for k in ("tension_top_trim_N", "tension_top_max_N",
@@ -513,7 +508,7 @@ def _cmd_figures(args: argparse.Namespace) -> dict[str, Any]:
         ("fig3", "gust.length", lengths, "gust length H", 1.0, "m", False),
         ("fig4", "tether.elastic_modulus", moduli, "tether modulus E", 1e-9, "GPa", True),
     ):
-        results = run_discrete_sweep(params, key, values, args.duration, jobs)
+        results = run_discrete_sweep(params, key, values, args.duration, args.jobs, scheduler=args.scheduler)
         labels = [f"{label} = {v * scale:g} {unit}" for v in values]
         plot_sweep(results, labels, out / f"{name}.png", f"Tether reaction, reference gust, {label} varied")
         peaks = [r.summary["tension_top_max_N"] for r in results]
@@ -624,10 +619,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         summary = args.handler(args)
-    except (UsageError, ParameterError) as exc:
+    except (UsageError, ParameterError, DaskUnavailableError, SchedulerAddressError) as exc:
         print(f"{PROG}: error: {exc}", file=sys.stderr)
         return 2
-    except (StaticsError, CableSolverError, CoupledSolverError, TrimError, GroundClearanceError, ValueError) as exc:
+    except (StaticsError, CableSolverError, CoupledSolverError, TrimError, GroundClearanceError, ValueError,
+            SchedulerError) as exc:
         print(f"{PROG}: error: {exc}", file=sys.stderr)
         return 1
     if summary is not None:

@@ -7,11 +7,9 @@ plain objects (arrays and dicts) that :mod:`tether_sim.cli` writes as CSV, JSON 
 from __future__ import annotations
 
 import math
-import os
 import time
 import warnings
 from collections.abc import Callable, Iterable, Sequence
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -20,6 +18,7 @@ from numpy.typing import NDArray
 
 from .cable import node_positions
 from .linear import spectral_tension
+from .parallel import run_tasks
 from .params import Params, with_overrides
 from .statics import StaticsError
 from .system import CoupledSolverError, CoupledSystem, TrimError
@@ -351,32 +350,41 @@ def run_table3(
     params: Params,
     duration: float,
     jobs: int | None = None,
-    progress: Callable[[int, int, float], None] | None = None,
     conditions: Sequence[tuple[float, float]] | None = None,
+    *,
+    scheduler: str | None = None,
+    progress: bool = True,
 ) -> list[dict[str, Any]]:
-    """All of the note's turbulence conditions (sigma_w, U), one process per core.
+    """All of the note's turbulence conditions (sigma_w, U), one process per core (``jobs``), or on
+    the Dask cluster at ``scheduler`` (:func:`tether_sim.parallel.run_tasks`).
 
     Every run uses ``turbulence.seed``; rows come back in the order of the conditions. A run that
     cannot be done (no trim, blown down, solver failure) gives a row with an ``error``.
     """
     conditions = list(conditions or table3_conditions())
-    jobs = jobs or os.cpu_count() or 1
     tasks = [(params, s, u, duration, params.turbulence.seed) for s, u in conditions]
-    rows: dict[int, dict[str, Any]] = {}
-    started = time.perf_counter()
-    if jobs == 1:
-        for i, task in enumerate(tasks):
-            rows[i] = _table3_worker(task)
-            if progress:
-                progress(len(rows), len(tasks), time.perf_counter() - started)
-    else:
-        with ProcessPoolExecutor(max_workers=jobs) as pool:
-            futures = {pool.submit(_table3_worker, task): i for i, task in enumerate(tasks)}
-            for future in as_completed(futures):
-                rows[futures[future]] = future.result()
-                if progress:
-                    progress(len(rows), len(tasks), time.perf_counter() - started)
-    return [rows[i] for i in range(len(tasks))]
+    return run_tasks(_table3_worker, tasks, jobs=jobs, scheduler=scheduler, desc="table3", progress=progress)
+
+
+def run_turbulence_seeds(
+    params: Params,
+    seeds: Sequence[int],
+    jobs: int | None = None,
+    *,
+    scheduler: str | None = None,
+    progress: bool = True,
+) -> list[RunResult]:
+    """:func:`run_turbulence` of ``params`` once per seed, in parallel; results in seed order.
+
+    A failed run (no trim, solver failure, blown down) raises, as a single run does.
+    """
+    tasks = [with_overrides(params, {"turbulence.seed": seed}) for seed in seeds]
+    return run_tasks(_turbulence_worker, tasks, jobs=jobs, scheduler=scheduler, desc="turbulence seeds",
+                     progress=progress)
+
+
+def _turbulence_worker(params: Params) -> RunResult:
+    return run_turbulence(params)
 
 
 # --------------------------------------------------------------------------------------------
@@ -422,12 +430,18 @@ def _discrete_worker(args: tuple[Params, float]) -> RunResult:
 
 
 def run_discrete_sweep(
-    params: Params, key: str, values: Sequence[float], duration: float, jobs: int = 1
+    params: Params,
+    key: str,
+    values: Sequence[float],
+    duration: float,
+    jobs: int | None = 1,
+    *,
+    scheduler: str | None = None,
+    progress: bool = True,
 ) -> list[RunResult]:
     """The reference gust with one parameter swept (Fig. 3: ``gust.length``; Fig. 4:
-    ``tether.elastic_modulus``), one process per core; results in the order of ``values``."""
+    ``tether.elastic_modulus``), one process per core (``jobs``) or on the Dask cluster at
+    ``scheduler``; results in the order of ``values``."""
     tasks = [(with_overrides(params, {key: v}), duration) for v in values]
-    if jobs <= 1 or len(tasks) == 1:
-        return [_discrete_worker(task) for task in tasks]
-    with ProcessPoolExecutor(max_workers=jobs) as pool:
-        return list(pool.map(_discrete_worker, tasks))
+    return run_tasks(_discrete_worker, tasks, jobs=jobs, scheduler=scheduler, desc=f"sweep of {key}",
+                     progress=progress)
