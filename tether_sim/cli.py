@@ -12,6 +12,7 @@ import argparse
 import csv
 import json
 import math
+import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -25,6 +26,7 @@ from .params import ParameterError, Params, flatten, load_params, parameter_spec
 from .scenarios import PrescribedMotion, Statistics, run_prescribed_motion, static_cable
 from .statics import StaticsError
 from .studies import GroundClearanceError
+from .sweep import SpecError
 from .system import CoupledSolverError, TrimError
 
 PROG = "tether-sim"
@@ -243,6 +245,25 @@ def _add_study_commands(commands: Any) -> None:
     _add_parallel(figures)
     _add_common(figures)
     figures.set_defaults(handler=_cmd_figures)
+
+    sweep = commands.add_parser(
+        "sweep",
+        help="turbulence runs over conditions x seeds from a spec file; per-run statistics and the Gumbel design load",
+        description=(
+            "Run every condition of the spec FILE (YAML or CSV: wind, sigma, duration, any section.key parameter, "
+            "seed_base and seeds; see docs/examples/sweep_example.yaml) for each of its seeds, from trim, on the "
+            "local pool or a Dask cluster. Writes DIR/runs.csv (one row per run: tension statistics at both ends, "
+            "extreme pitch, lowest hull altitude and tether clearance, ground report, or the error of a failed run), "
+            "DIR/conditions.csv (one row per condition: spread across seeds and the design load, the most probable "
+            "maximum and the 90 %% quantile of the one-run maximum top tension from a maximum-likelihood Gumbel fit "
+            "of the per-seed maxima), DIR/design_load.png (Gumbel probability plot) and DIR/summary.json."
+        ),
+    )
+    sweep.add_argument("--spec", metavar="FILE", required=True, help="the sweep spec (.yaml, .yml or .csv)")
+    sweep.add_argument("--out", metavar="DIR", required=True, help="output directory (created)")
+    _add_parallel(sweep)
+    _add_common(sweep)
+    sweep.set_defaults(handler=_cmd_sweep)
 
 
 def _load(args: argparse.Namespace) -> Params:
@@ -537,6 +558,38 @@ def _cmd_figures(args: argparse.Namespace) -> dict[str, Any]:
     return summary
 
 
+def _cmd_sweep(args: argparse.Namespace) -> dict[str, Any]:
+    import time
+
+    from .plots import plot_design_load
+    from .sweep import DESIGN_QUANTILE, gumbel_fits, load_spec, run_sweep, summarise_conditions, write_rows
+
+    base = _load(args)
+    _check_jobs(args)
+    conditions = load_spec(args.spec, base)
+    out = _out_dir(args.out)
+    started = time.perf_counter()
+    rows = run_sweep(conditions, args.jobs, scheduler=args.scheduler)
+    wall = time.perf_counter() - started
+    per_condition = summarise_conditions(conditions, rows, DESIGN_QUANTILE)
+    write_rows(out / "runs.csv", rows)
+    write_rows(out / "conditions.csv", per_condition)
+    plot_design_load(gumbel_fits(conditions, rows), out / "design_load.png", DESIGN_QUANTILE)
+    summary = {
+        "spec": str(args.spec),
+        "runs": len(rows),
+        "failed": sum(bool(r["error"]) for r in rows),
+        "conditions": len(conditions),
+        "engine": f"dask {args.scheduler}" if args.scheduler else f"local, {args.jobs or os.cpu_count() or 1} jobs",
+        "wall_time_s": wall,
+        "design_load_method": "Gumbel fit of the per-seed maxima of the top tension by maximum likelihood; "
+                              f"most probable maximum (mode) and {DESIGN_QUANTILE:g} quantile",
+        "out": str(out),
+    }
+    _write_json(out / "summary.json", {**summary, "per_condition": per_condition})
+    return summary
+
+
 def parameter_table(params: Params) -> str:
     """The parameter table in Markdown: name, unit, value in ``params``, allowed values, meaning."""
     values = flatten({name: getattr(params, name) for name in params.__dataclass_fields__})
@@ -619,7 +672,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         summary = args.handler(args)
-    except (UsageError, ParameterError, DaskUnavailableError, SchedulerAddressError) as exc:
+    except (UsageError, ParameterError, SpecError, DaskUnavailableError, SchedulerAddressError) as exc:
         print(f"{PROG}: error: {exc}", file=sys.stderr)
         return 2
     except (StaticsError, CableSolverError, CoupledSolverError, TrimError, GroundClearanceError, ValueError,

@@ -177,3 +177,47 @@ def plot_spectral(estimate: Any, path: Path, title: str = "") -> None:
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
+
+
+def plot_design_load(fits: Sequence[tuple[str, Any, Any]], path: Path, quantile: float = 0.9,
+                     title: str = "") -> None:
+    """Per-seed maxima of the top tension on Gumbel probability paper, with the fitted distributions.
+
+    ``fits``: (condition name, maxima in N, :class:`tether_sim.extremes.GumbelFit` or None). The
+    reduced variate ``-ln(-ln F)`` on the vertical axis makes a Gumbel distribution a straight line;
+    the maxima sit at Gringorten's plotting positions. The most probable maximum is where the line
+    crosses 0 (F = 1/e), the ``quantile`` value where it crosses ``-ln(-ln quantile)``.
+    """
+    from .extremes import gringorten_positions
+
+    fig, ax = plt.subplots(figsize=(9, 6))
+    y_q = -np.log(-np.log(quantile))
+    for i, (name, maxima, fit) in enumerate(fits):
+        color = f"C{i % 10}"
+        x = np.sort(np.asarray(maxima, float))
+        if x.size == 0:
+            continue
+        y = -np.log(-np.log(gringorten_positions(x.size)))
+        ax.plot(x / 1e3, y, "o", color=color, ms=5, label=f"{name}: {x.size} seeds")
+        if fit is not None:
+            yy = np.linspace(min(y.min(), -1.5) - 0.3, max(y.max(), y_q) + 0.5, 50)
+            ax.plot((fit.location + fit.scale * yy) / 1e3, yy, "-", color=color, lw=1.2,
+                    label=f"  Gumbel (ML): MPM {fit.most_probable / 1e3:.2f} kN, "
+                          f"P{round(100 * quantile)} {fit.quantile(quantile) / 1e3:.2f} kN")
+            ax.plot([fit.most_probable / 1e3, fit.quantile(quantile) / 1e3], [0.0, y_q], "s", color=color, ms=7,
+                    mfc="none")
+    ax.axhline(0.0, color="0.6", lw=0.8, ls=":")
+    ax.axhline(y_q, color="0.6", lw=0.8, ls="--")
+    ax.set_xlabel("largest top tension of one run (kN)")
+    ax.set_ylabel("Gumbel reduced variate -ln(-ln F)")
+    ticks = [0.05, 0.2, 1 / np.e, 0.5, 0.8, quantile, 0.95, 0.99]
+    right = ax.secondary_yaxis("right", functions=(lambda v: v, lambda v: v))
+    right.set_yticks([-np.log(-np.log(p)) for p in ticks])
+    right.set_yticklabels([f"{p:.2f}" if p != 1 / np.e else "1/e (MPM)" for p in ticks])
+    right.set_ylabel("probability of not being exceeded in one run")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8, loc="upper left")
+    ax.set_title(title or "Design load: Gumbel fit of the per-seed maxima (maximum likelihood)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
