@@ -261,6 +261,7 @@ def _add_study_commands(commands: Any) -> None:
     )
     sweep.add_argument("--spec", metavar="FILE", required=True, help="the sweep spec (.yaml, .yml or .csv)")
     sweep.add_argument("--out", metavar="DIR", required=True, help="output directory (created)")
+    sweep.add_argument("--json", action="store_true", help="print the summary as JSON")
     _add_parallel(sweep)
     _add_common(sweep)
     sweep.set_defaults(handler=_cmd_sweep)

@@ -228,7 +228,7 @@ def _run_distributed(fn: Callable[[T], R], tasks: list[T], address: str, done: C
         ]
         index = {future.key: i for i, future in enumerate(futures)}
         try:
-            for future in distributed.as_completed(futures):
+            for future in distributed.as_completed(futures, loop=client.loop):
                 try:
                     results[index[future.key]] = future.result()
                 except distributed.KilledWorker as exc:
