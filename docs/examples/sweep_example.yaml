@@ -17,5 +17,5 @@ defaults:
   seed_base: 1
   seeds: 20
 conditions:
-  - {name: U17.5_s2.5, wind: 17.5, sigma: 2.5}
+  - {name: U17.5_s0.9, wind: 17.5, sigma: 0.9}
   - {name: U17.5_s2.5, wind: 17.5, sigma: 2.5}
