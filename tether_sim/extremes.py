@@ -2,10 +2,13 @@
 
 Each seed of a condition is one realisation of the same stationary random process; the largest top
 tension of each run is one draw of the distribution of the one-run maximum. As offshore mooring
-practice does for the line tension of time-domain simulations (the maxima of a number of
-independent realisations of the same sea state; see the README, "tether-sim sweep", for what the
-standards ask and what could be checked), that distribution is taken as a Gumbel (Type I largest)
-distribution,
+practice does for the line tension of time-domain simulations (DNV-OS-E301 *Position mooring*,
+Ch. 2 Sec. 2: the characteristic ULS tension is the most probable maximum, estimable from a Gumbel
+fit of the maxima of independent realisations; DNV-RP-C205 on fitting sample maxima; API RP 2SK:
+a statistical fit of the extremes of several simulations; Bai, *Marine Structural Design*, 2003,
+ch. 3: the SNAME procedure, ten 3-hour maxima fitted by maximum likelihood, moments as the simpler
+alternative. The standards' texts were not at hand when this was written: the README says what was
+and was not checked), that distribution is taken as a Gumbel (Type I largest) distribution,
 
     F(x) = exp(-exp(-(x - a) / b)),   location a (N), scale b > 0 (N),
 
