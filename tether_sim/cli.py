@@ -255,7 +255,7 @@ def _add_study_commands(commands: Any) -> None:
             "local pool or a Dask cluster. Writes DIR/runs.csv (one row per run: tension statistics at both ends, "
             "extreme pitch, lowest hull altitude and tether clearance, ground report, or the error of a failed run), "
             "DIR/conditions.csv (one row per condition: spread across seeds and the design load, the most probable "
-            "maximum and the 90 %% quantile of the one-run maximum top tension from a maximum-likelihood Gumbel fit "
+            "maximum and the 90 % quantile of the one-run maximum top tension from a maximum-likelihood Gumbel fit "
             "of the per-seed maxima), DIR/design_load.png (Gumbel probability plot) and DIR/summary.json."
         ),
     )
