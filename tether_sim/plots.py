@@ -216,7 +216,7 @@ def plot_design_load(fits: Sequence[tuple[str, Any, Any]], path: Path, quantile:
     right.set_yticklabels([f"{p:.2f}" if p != 1 / np.e else "1/e (MPM)" for p in ticks])
     right.set_ylabel("probability of not being exceeded in one run")
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=8, loc="upper left")
+    ax.legend(fontsize=8, loc="lower right")
     ax.set_title(title or "Design load: Gumbel fit of the per-seed maxima (maximum likelihood)")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
