@@ -12,7 +12,7 @@ BENCH_STAMP := $(VENV)/.installed-bench
 
 .PHONY: run test bench bench-moordyn clean
 
-$(STAMP): requirements.txt requirements-dev.txt setup.py
+$(STAMP): requirements.txt requirements-dev.txt requirements-dask.txt setup.py
 	$(PYTHON) -m venv $(VENV)
 	$(PIP) -r requirements-dev.txt
 	$(PIP) --no-deps -e .
