@@ -169,6 +169,7 @@ def _add_study_commands(commands: Any) -> None:
     discrete.add_argument("--gust-start", type=_finite, metavar="T0", help="onset of the gust at the hull (s)")
     discrete.add_argument("--duration", type=_finite, default=50.0, metavar="T", help="run length (s); default 50")
     discrete.add_argument("--out", metavar="DIR", required=True, help="output directory (created)")
+    _add_record_interval(discrete)
     discrete.add_argument(
         "--bag", metavar="FILE", help="also write the suite's topics to this MCAP bag (no ROS needed)"
     )
@@ -191,6 +192,7 @@ def _add_study_commands(commands: Any) -> None:
     turbulence.add_argument("--seeds", type=int, default=1, metavar="N", help="ensemble of N seeds (default 1)")
     _add_parallel(turbulence)
     turbulence.add_argument("--out", metavar="DIR", required=True, help="output directory (created)")
+    _add_record_interval(turbulence)
     turbulence.add_argument(
         "--bag", metavar="FILE", help="also write the suite's topics to this MCAP bag (no ROS needed; single seed)"
     )
@@ -350,6 +352,26 @@ def _cmd_trim(args: argparse.Namespace) -> dict[str, Any]:
     return trim_summary(params)
 
 
+def _add_record_interval(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--record-interval", type=_finite, metavar="SECONDS",
+        help="keep one level of the time series every SECONDS (a whole number of steps); default: every step. "
+        "The summary's statistics are over every step either way",
+    )
+
+
+def _record_every(args: argparse.Namespace, params: Any) -> int:
+    """``--record-interval`` as a whole number of steps (>= 1)."""
+    interval = getattr(args, "record_interval", None)
+    if interval is None:
+        return 1
+    dt = params.sim.dt
+    steps = round(interval / dt)
+    if steps < 1 or abs(steps * dt - interval) > 1e-9 * max(1.0, interval):
+        raise UsageError(f"--record-interval {interval:g}: expected a positive whole number of steps of {dt:g} s")
+    return steps
+
+
 def _cmd_discrete(args: argparse.Namespace) -> dict[str, Any]:
     from .plots import plot_discrete
     from .studies import run_discrete
@@ -363,7 +385,8 @@ def _cmd_discrete(args: argparse.Namespace) -> dict[str, Any]:
     recorded: list[Any] = []
     sink = recorded.append if args.bag else None
     with fraction_bar("discrete", args.duration) as bar:
-        result = run_discrete(params, args.duration, progress=bar, telemetry_sink=sink)
+        result = run_discrete(params, args.duration, progress=bar, telemetry_sink=sink,
+                              record_every=_record_every(args, params))
     _write_csv(out / "timeseries.csv", result)
     _write_json(out / "summary.json", result.summary)
     plot_discrete(result, out / "fig2.png")
@@ -399,7 +422,8 @@ def _cmd_turbulence(args: argparse.Namespace) -> dict[str, Any]:
     if args.seeds == 1:
         recorded: list[Any] = []
         with fraction_bar(f"turbulence seed {seed}", duration) as bar:
-            result = run_turbulence(params, progress=bar, telemetry_sink=recorded.append if args.bag else None)
+            result = run_turbulence(params, progress=bar, telemetry_sink=recorded.append if args.bag else None,
+                                    record_every=_record_every(args, params))
         if args.bag:
             result.summary["bag"] = _write_bag(args.bag, recorded, params)
         _write_csv(out / "timeseries.csv", result)

@@ -79,13 +79,62 @@ class GroundReport:
     levels: int = 0
     first_s: float | None = None
     deepest_m: float = 0.0
+    lowest_m: float = math.inf  # the lowest tether node above the anchor at any level (m)
 
     def as_dict(self) -> dict[str, Any]:
         return {
             "below_anchor_steps": self.levels,
             "below_anchor_first_s": self.first_s,
             "below_anchor_deepest_m": self.deepest_m,
+            "tether_clearance_min_m": self.lowest_m,
         }
+
+
+class ColumnStatistics:
+    """Mean, population std, extremes and the times of the extremes of one column, accumulated in chunks.
+
+    Chunks combine by Chan's pairwise update of the mean and the sum of squared deviations, so the
+    result equals the whole-record figures to round-off whatever the chunking.
+    """
+
+    def __init__(self) -> None:
+        self.count = 0
+        self.mean = 0.0
+        self._m2 = 0.0
+        self.min = math.inf
+        self.max = -math.inf
+        self.time_of_min = math.nan
+        self.time_of_max = math.nan
+
+    def update(self, values: Array, times: Array) -> None:
+        n = values.size
+        if n == 0:
+            return
+        mean = float(np.mean(values))
+        m2 = float(np.sum((values - mean) ** 2))
+        total = self.count + n
+        delta = mean - self.mean
+        self.mean += delta * n / total
+        self._m2 += m2 + delta * delta * self.count * n / total
+        self.count = total
+        i_min, i_max = int(np.argmin(values)), int(np.argmax(values))
+        if values[i_min] < self.min:
+            self.min, self.time_of_min = float(values[i_min]), float(times[i_min])
+        if values[i_max] > self.max:
+            self.max, self.time_of_max = float(values[i_max]), float(times[i_max])
+
+    @property
+    def std(self) -> float:
+        """Population standard deviation (ddof 0)."""
+        return math.sqrt(self._m2 / self.count) if self.count else math.nan
+
+
+class RunStatistics(dict):
+    """:class:`ColumnStatistics` of every recorded column over every level of a run, by column name."""
+
+    def update(self, columns: dict[str, Array]) -> None:  # type: ignore[override]
+        for name, values in columns.items():
+            self.setdefault(name, ColumnStatistics()).update(values, columns["t_s"])
 
 
 class Simulation:
@@ -101,6 +150,7 @@ class Simulation:
         self.dt = params.sim.dt
         self.fail_below_anchor = params.sim.below_anchor == "fail"
         self.ground = GroundReport()
+        self.statistics = RunStatistics()
         self.failure = ""
         self._row = np.zeros(len(RECORD_COLUMNS))
 
@@ -185,42 +235,60 @@ class Simulation:
 
     # -- recorded runs (the studies) ------------------------------------------------------
     def run(self, duration: float, start_time: float = 0.0, progress: Callable[[float], None] | None = None,
-            telemetry_sink: Callable[[Telemetry], None] | None = None) -> dict[str, Array]:
-        """From trim at ``start_time`` (s, <= 0, a whole number of steps) to ``duration`` (s), every level recorded.
+            telemetry_sink: Callable[[Telemetry], None] | None = None, record_every: int = 1) -> dict[str, Array]:
+        """From trim at ``start_time`` (s, <= 0, a whole number of steps) to ``duration`` (s).
 
-        Returns the :data:`TIMESERIES_COLUMNS`; :attr:`ground` has the ground report. The steps run
-        in compiled code (:meth:`~tether_sim.system.CoupledSystem.run_recorded`) in chunks of
-        :data:`PROGRESS_STEPS`; with a ``telemetry_sink`` (a bag being written) one at a time.
+        Returns the :data:`TIMESERIES_COLUMNS` of every ``record_every``-th level (and the last one);
+        :attr:`statistics` has the mean, std, extremes and their times of every column over *every*
+        level, and :attr:`ground` the ground report. The steps run in compiled code
+        (:meth:`~tether_sim.system.CoupledSystem.run_recorded`) in chunks of :data:`PROGRESS_STEPS`,
+        recorded in one reused buffer, so memory grows only with the kept record; with a
+        ``telemetry_sink`` (a bag being written) they are taken one at a time.
         """
+        if not (isinstance(record_every, int) and record_every >= 1):
+            raise ValueError(f"record_every = {record_every!r}: expected a whole number of steps >= 1")
         system = self.system
         self.reset(start_time)
+        self.statistics = RunStatistics()
         n_steps = max(1, math.ceil((duration - start_time) / self.dt - 1e-9))
         step_ends = np.minimum(start_time + np.arange(1, n_steps + 1) * self.dt, duration)
-        rows = np.empty((n_steps + 1, len(RECORD_COLUMNS)))
-        system.record(rows[0])
+        buffer = np.empty((PROGRESS_STEPS + 1, len(RECORD_COLUMNS)))
+        kept: list[dict[str, Array]] = []
+
+        def take(levels: Array, first_level: int) -> None:
+            """Book recorded levels ``first_level ..``: ground policy, statistics, the kept record."""
+            self._check_ground(levels)
+            columns = self._columns(levels)
+            self.statistics.update(columns)
+            index = first_level + np.arange(levels.shape[0])
+            keep = (index % record_every == 0) | (index == n_steps)
+            kept.append({name: values[keep] for name, values in columns.items()})
+
+        system.record(buffer[0])
         if telemetry_sink is not None:
             telemetry_sink(system.telemetry())
-        self._check_ground(rows[:1])
+        take(buffer[:1], 0)
         k = 0
         while k < n_steps:
+            first = k
             if telemetry_sink is None:
-                first = k
-                k, _ = system.run_recorded(step_ends, rows, k, min(k + PROGRESS_STEPS, n_steps),
-                                           stop_below_anchor=self.fail_below_anchor)
-                self._check_ground(rows[first + 1 : k + 1])
+                k, _ = system.run_recorded(step_ends, buffer, k, min(k + PROGRESS_STEPS, n_steps),
+                                           stop_below_anchor=self.fail_below_anchor, row_offset=first)
             else:
                 system.step(float(step_ends[k]) - system.time)
                 k += 1
-                system.record(rows[k])
-                self._check_ground(rows[k : k + 1])
+                system.record(buffer[1])
                 telemetry_sink(system.telemetry())
+            take(buffer[1 : k - first + 1], first + 1)
             if progress is not None:
                 progress(k / n_steps)
-        return self._columns(rows)
+        return {name: np.concatenate([chunk[name] for chunk in kept]) for name in TIMESERIES_COLUMNS}
 
     def _check_ground(self, rows: Array) -> None:
         """The ground policy on recorded levels: count them (``warn``, warned once) or stop (``fail``)."""
         lowest = rows[:, _LOWEST]
+        if lowest.size:
+            self.ground.lowest_m = min(self.ground.lowest_m, float(np.min(lowest)))
         below = np.flatnonzero(lowest < 0.0)
         if below.size == 0:
             return
@@ -405,8 +473,10 @@ class StreamedSimulation:
 __all__ = [
     "PROGRESS_STEPS",
     "TIMESERIES_COLUMNS",
+    "ColumnStatistics",
     "GroundClearanceError",
     "GroundReport",
+    "RunStatistics",
     "Simulation",
     "StreamedSimulation",
 ]

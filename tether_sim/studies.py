@@ -92,6 +92,7 @@ def run_discrete(
     duration: float,
     progress: Callable[[float], None] | None = None,
     telemetry_sink: Callable[[Telemetry], None] | None = None,
+    record_every: int = 1,
 ) -> RunResult:
     """The one-cosine gust of ``params.gust`` (onset at the hull at ``gust.start``) from trim.
 
@@ -99,7 +100,8 @@ def run_discrete(
     anchor ``x_hull / U`` (about 27 s at 20 m/s) before the hull. When ``gust.start`` is shorter than
     that, the run starts at trim before t = 0 (a lead-in, at a negative time: a whole number of steps,
     1 s before the front reaches the anchor), so that the whole tether meets the whole gust; the
-    records include the lead-in. Otherwise it starts at t = 0.
+    records include the lead-in. Otherwise it starts at t = 0. ``record_every``: keep every n-th
+    level in the columns (the summary's figures are over every step).
     """
     simulation = Simulation(params, kind="discrete")
     system = simulation.system
@@ -111,10 +113,9 @@ def run_discrete(
         if front_at_anchor < 1.0:
             start_time = -math.ceil((1.0 - front_at_anchor) / params.sim.dt) * params.sim.dt
     started = time.perf_counter()
-    columns = simulation.run(duration, start_time, progress, telemetry_sink)
-    ground_report = simulation.ground.as_dict()
-    tension = columns["tension_top_N"]
-    i_max, i_min = int(np.argmax(tension)), int(np.argmin(tension))
+    columns = simulation.run(duration, start_time, progress, telemetry_sink, record_every)
+    stats = simulation.statistics
+    top = stats["tension_top_N"]
     summary = {
         **_trim_summary(system),
         "wind_mps": params.wind.speed,
@@ -124,19 +125,30 @@ def run_discrete(
         "gust_passage_s": wind.gust.passage_time,
         "lead_in_start_s": start_time,
         "duration_s": duration,
-        "tension_top_max_N": float(tension[i_max]),
-        "tension_top_min_N": float(tension[i_min]),
-        "time_of_max_s": float(columns["t_s"][i_max]),
-        "time_of_min_s": float(columns["t_s"][i_min]),
-        "tension_ground_max_N": float(np.max(columns["tension_ground_N"])),
-        "tension_ground_min_N": float(np.min(columns["tension_ground_N"])),
-        "alpha_max_deg": float(np.max(columns["alpha_deg"])),
-        "top_gap_max_m": float(np.max(columns["top_gap_m"])),
-        **ground_report,
+        "tension_top_max_N": top.max,
+        "tension_top_min_N": top.min,
+        "time_of_max_s": top.time_of_max,
+        "time_of_min_s": top.time_of_min,
+        "tension_ground_max_N": stats["tension_ground_N"].max,
+        "tension_ground_min_N": stats["tension_ground_N"].min,
+        "alpha_max_deg": stats["alpha_deg"].max,
+        **_extremes(simulation),
         **_solver_summary(system, started),
     }
     x, z = node_positions(system.Y, system.props)
     return RunResult(columns, summary, np.column_stack((x, z)))
+
+
+def _extremes(simulation: Simulation) -> dict[str, Any]:
+    """Extremes over every step of a run (its statistics), and the ground report."""
+    stats = simulation.statistics
+    return {
+        "pitch_min_deg": stats["pitch_deg"].min,
+        "pitch_max_deg": stats["pitch_deg"].max,
+        "hull_altitude_min_m": stats["z_m"].min,
+        "top_gap_max_m": stats["top_gap_m"].max,
+        **simulation.ground.as_dict(),
+    }
 
 
 def _solver_summary(system: CoupledSystem, started: float) -> dict[str, float]:
@@ -162,17 +174,20 @@ def run_turbulence(
     params: Params,
     progress: Callable[[float], None] | None = None,
     telemetry_sink: Callable[[Telemetry], None] | None = None,
+    record_every: int = 1,
 ) -> RunResult:
-    """Von Karman turbulence of ``params.turbulence`` for ``turbulence.duration`` seconds, from trim."""
+    """Von Karman turbulence of ``params.turbulence`` for ``turbulence.duration`` seconds, from trim.
+
+    ``record_every``: keep every n-th level in the columns (the summary's figures are over every step).
+    """
     duration = params.turbulence.duration
     simulation = Simulation(params, kind="turbulence")
     system = simulation.system
     wind = system.wind
     assert isinstance(wind, WindField) and wind.turbulence is not None
     started = time.perf_counter()
-    columns = simulation.run(duration, 0.0, progress, telemetry_sink)
-    ground_report = simulation.ground.as_dict()
-    top, ground = columns["tension_top_N"], columns["tension_ground_N"]
+    columns = simulation.run(duration, 0.0, progress, telemetry_sink, record_every)
+    top, ground = simulation.statistics["tension_top_N"], simulation.statistics["tension_ground_N"]
     series = wind.turbulence.vertical
     summary = {
         **_trim_summary(system),
@@ -183,16 +198,16 @@ def run_turbulence(
         "band_hz": list(series.band_edges_hz),
         "seed": params.turbulence.seed,
         "duration_s": duration,
-        "tension_top_mean_N": float(np.mean(top)),
-        "tension_top_std_N": float(np.std(top)),
-        "tension_top_max_N": float(np.max(top)),
-        "tension_top_min_N": float(np.min(top)),
-        "tension_ground_mean_N": float(np.mean(ground)),
-        "tension_ground_std_N": float(np.std(ground)),
-        "tension_ground_max_N": float(np.max(ground)),
-        "tension_ground_min_N": float(np.min(ground)),
-        "top_gap_max_m": float(np.max(columns["top_gap_m"])),
-        **ground_report,
+        "tension_top_mean_N": top.mean,
+        "tension_top_std_N": top.std,
+        "tension_top_max_N": top.max,
+        "tension_top_min_N": top.min,
+        "time_of_tension_top_max_s": top.time_of_max,
+        "tension_ground_mean_N": ground.mean,
+        "tension_ground_std_N": ground.std,
+        "tension_ground_max_N": ground.max,
+        "tension_ground_min_N": ground.min,
+        **_extremes(simulation),
         **_solver_summary(system, started),
     }
     x, z = node_positions(system.Y, system.props)

@@ -31,7 +31,6 @@ from .cable import CableSolverError
 from .extremes import GumbelFit, fit_gumbel_mle, fit_gumbel_moments
 from .parallel import run_tasks
 from .params import ParameterError, Params, flatten, with_overrides, yaml_load
-from .scenarios import Statistics
 from .statics import StaticsError
 from .studies import GroundClearanceError, run_turbulence
 from .system import CoupledSolverError, TrimError
@@ -282,49 +281,22 @@ the same wherever the runs ran."""
 
 
 def _sweep_worker(params: Params) -> dict[str, Any]:
-    """One turbulence run of a sweep, reduced to its statistics (a row with ``error`` if it fails)."""
-    lowest = [math.inf]
+    """One turbulence run of a sweep, reduced to its statistics over every step (a row with ``error`` if it fails).
 
-    def clearance(tel: Any) -> None:
-        z = float(np.min(tel.node_positions_m[1:, 1]))
-        if z < lowest[0]:
-            lowest[0] = z
-
+    Only every 10 s of the record is kept (``record_every``): the figures come from the run's
+    statistics, accumulated over every step.
+    """
     try:
         with warnings.catch_warnings():
             # with sim.below_anchor: warn the ground report below says it, per run
             warnings.filterwarnings("ignore", message=r".*carrying on \(sim\.below_anchor: warn\)")
-            result = run_turbulence(params, telemetry_sink=clearance)
+            result = run_turbulence(params, record_every=max(1, round(10.0 / params.sim.dt)))
     except PHYSICS_ERRORS as exc:
         return {"error": f"{type(exc).__name__}: {exc}"}
-    c, s = result.columns, result.summary
-    top, ground = Statistics.of(c["tension_top_N"]), Statistics.of(c["tension_ground_N"])
-    pitch = Statistics.of(c["pitch_deg"])
-    return {
-        "gust_sigma_simulated_mps": s["gust_sigma_simulated_mps"],
-        "tension_top_mean_N": top.mean,
-        "tension_top_std_N": top.std,
-        "tension_top_min_N": top.min,
-        "tension_top_max_N": top.max,
-        "time_of_tension_top_max_s": float(c["t_s"][int(np.argmax(c["tension_top_N"]))]),
-        "tension_ground_mean_N": ground.mean,
-        "tension_ground_std_N": ground.std,
-        "tension_ground_min_N": ground.min,
-        "tension_ground_max_N": ground.max,
-        "pitch_min_deg": pitch.min,
-        "pitch_max_deg": pitch.max,
-        "hull_altitude_min_m": float(np.min(c["z_m"])),
-        "tether_clearance_min_m": lowest[0],
-        "below_anchor_steps": s["below_anchor_steps"],
-        "below_anchor_first_s": s["below_anchor_first_s"],
-        "below_anchor_deepest_m": s["below_anchor_deepest_m"],
-        "top_gap_max_m": s["top_gap_max_m"],
-        "tension_top_trim_N": s["tension_top_trim_N"],
-        "steps": s["steps"],
-        "newton_iterations": s["newton_iterations"],
-        "step_subdivisions": s["step_subdivisions"],
-        "error": "",
-    }
+    s = result.summary
+    row = {name: s[name] for name in RUN_COLUMNS if name in s}
+    row["error"] = ""
+    return row
 
 
 def run_sweep(

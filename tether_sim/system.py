@@ -120,9 +120,9 @@ def record_level_into(state: Array, n_cable: int, c: Array, h: Array, t: float, 
 @compiled
 def _run_recorded(spec: SolverSpec, work: tuple, history: tuple, state: Array, time: Array, step_ends: Array,
                   first: int, last: int, correction_time: float, wind: WindKernel, x: Array, z: Array,
-                  correction: Array, gap: Array, rows: Array, stop_below_anchor: bool,
+                  correction: Array, gap: Array, rows: Array, row_offset: int, stop_below_anchor: bool,
                   iterations: NDArray[np.int64]) -> tuple[int, int]:
-    """Steps ``first .. last - 1`` (ending at ``step_ends[k]``), recording level ``k + 1`` in ``rows[k + 1]``.
+    """Steps ``first .. last - 1`` (to ``step_ends[k]``), recording level ``k + 1`` in ``rows[k + 1 - row_offset]``.
 
     Each step is :meth:`CoupledSystem.step`'s: the drift correction from the gap at the old level, then
     :func:`tether_sim.step.advance_level`. Returns ``(next step, status)``: :data:`RUN_CONVERGED`,
@@ -145,8 +145,9 @@ def _run_recorded(spec: SolverSpec, work: tuple, history: tuple, state: Array, t
         if not converged:
             return k, RUN_STEP_FAILED
         time[0] = t_new
-        record_level_into(state, n_cable, c, h, t_new, x, z, rows[k + 1])
-        if stop_below_anchor and rows[k + 1, 11] < 0.0:
+        row = rows[k + 1 - row_offset]
+        record_level_into(state, n_cable, c, h, t_new, x, z, row)
+        if stop_below_anchor and row[11] < 0.0:
             return k + 1, RUN_BELOW_ANCHOR
     return last, RUN_CONVERGED
 
@@ -360,11 +361,12 @@ class CoupledSystem:
         self.stats.steps += 1
 
     def run_recorded(self, step_ends: Array, rows: Array, first: int = 0, last: int | None = None,
-                     stop_below_anchor: bool = False) -> tuple[int, int]:
-        """Take steps ``first .. last - 1`` (to the times ``step_ends[k]``, s), recording level k+1 in ``rows[k + 1]``.
+                     stop_below_anchor: bool = False, row_offset: int = 0) -> tuple[int, int]:
+        """Take steps ``first .. last - 1`` (to ``step_ends[k]``, s), recording level k+1 in ``rows[k+1-row_offset]``.
 
         The same steps as :meth:`step` (a step that does not converge at once is subdivided there),
-        taken in compiled code; ``rows`` (len(step_ends) + 1, len(:data:`RECORD_COLUMNS`)). Returns
+        taken in compiled code; ``rows`` has a row of :data:`RECORD_COLUMNS` for each level taken
+        (``row_offset`` lets a run recorded chunk by chunk reuse one buffer). Returns
         ``(next step, status)``; status :data:`RUN_BELOW_ANCHOR` stops at the first level with a node
         below the anchor when ``stop_below_anchor``. Raises :class:`CoupledSolverError` (the state
         is then that of the last step taken).
@@ -380,7 +382,7 @@ class CoupledSystem:
         while k < last:
             k, status = _run_recorded(
                 solver.spec, solver.work, solver.history, self._state, time_now, step_ends, k, last,
-                self.sim.position_correction_time, self.wind.kernel(), x, z, correction, gap, rows,
+                self.sim.position_correction_time, self.wind.kernel(), x, z, correction, gap, rows, row_offset,
                 stop_below_anchor, iterations,
             )
             self.stats.newton_iterations += int(iterations[0])
@@ -391,13 +393,13 @@ class CoupledSystem:
             if status != RUN_STEP_FAILED:
                 break
             self.step(float(step_ends[k]) - self.time)  # subdivides, or raises CoupledSolverError
-            self.record(rows[k + 1])
+            self.record(rows[k + 1 - row_offset])
             time_now[0] = self.time
             gap[:2], gap[2] = self.top_gap, self.top_gap_max
             k += 1
             first = k
             status = RUN_CONVERGED
-            if stop_below_anchor and rows[k, 11] < 0.0:
+            if stop_below_anchor and rows[k - row_offset, 11] < 0.0:
                 return k, RUN_BELOW_ANCHOR
         return k, status
 
