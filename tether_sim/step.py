@@ -184,11 +184,11 @@ def _factor(with_hull: bool, z: Array, Y_old: Array, X_old: Array, t_new: float,
             ) -> bool:
     """Evaluate at ``z`` (for the Jacobian's context), build the Jacobian there and factor it; False if singular."""
     (_, _, R, _, _, _, _, ab, pivots, terms, nodes, old_rows, _, f_old, f_new, hull_inputs, js, jf, jw, jp, jv,
-     point) = work
+     point, reach) = work
     _evaluate(with_hull, z, Y_old, X_old, t_new, dt, velocity, c, atmosphere, h, wind, theta, old_rows, f_old,
               terms, nodes, hull_inputs, f_new, point, R)
     _jacobian(with_hull, z, Y_old, dt, theta, c, h, terms, hull_inputs, ab, kl, ku, js, jf, jw, jp, jv)
-    return all_finite(ab) and banded_lu(ab, kl, ku, pivots)
+    return all_finite(ab) and banded_lu(ab, kl, ku, pivots, reach)
 
 
 @compiled
@@ -209,7 +209,7 @@ def implicit_step(with_hull: bool, Y_old: Array, X_old: Array, t_old: float, t_n
     returned state both below ``tolerance`` (scaled).
     """
     (z, trial, R, R_trial, update, residual_weights, update_weights, ab, pivots, terms, nodes, old_rows, scratch,
-     f_old, f_new, hull_inputs, _, _, _, _, _, point) = work
+     f_old, f_new, hull_inputs, _, _, _, _, _, point, reach) = work
     dt = t_new - t_old
     n_nodes = Y_old.shape[0]
     n_cable = 4 * n_nodes
@@ -245,7 +245,7 @@ def implicit_step(with_hull: bool, Y_old: Array, X_old: Array, t_old: float, t_n
             break
         for i in range(z.size):
             update[i] = -R[i]
-        banded_lu_solve(ab, kl, ku, pivots, update)
+        banded_lu_solve(ab, kl, ku, pivots, reach, update)
         iterations += 1
         norm = _squared_norm(R, residual_weights)
         u_max, _ = scaled_max(update, update_weights)
@@ -415,6 +415,7 @@ class StepSolver:
             np.zeros(HULL_STATES), np.zeros(HULL_STATES), np.zeros(9),  # f_old, f_new, hull inputs
             np.zeros((6, 6)), np.zeros((6, 2)), np.zeros((6, 2)), np.zeros((2, 6)), np.zeros((2, 6)),  # Jacobians
             np.zeros((4, 1)),  # the hull's position and its wind, for winds_into
+            np.zeros(2 * n, dtype=np.int64),  # the LU's structural reach of each column and row
         )
         self.history = (np.zeros((2, n)), np.zeros(2), np.zeros(1, dtype=np.int64), np.zeros(n))
         self.stats = StepStats()
