@@ -282,6 +282,11 @@ class CoupledSystem:
         self.wind = wind
 
     @property
+    def solver(self) -> StepSolver:
+        """The step's work space and predictor history (:class:`tether_sim.step.StepSolver`)."""
+        return self._solver
+
+    @property
     def Y(self) -> Array:
         """The tether's state (N x 4; a view of the level: changing it changes the system)."""
         return self._state[: self._n_cable].reshape(-1, 4)
