@@ -111,7 +111,8 @@ def _take_samples(t_previous: float, previous: Array, t_now: float, now: Array, 
 def _run_motion(spec: SolverSpec, work: tuple, history: tuple, state: Array, time: Array, step_ends: Array,
                 first: int, last: int, motion: Array, origin: Array, correction_time: float, wind: WindKernel,
                 x: Array, z: Array, velocity: Array, previous: Array, now: Array, sample_times: Array,
-                next_sample: NDArray[np.int64], samples: Array, iterations: NDArray[np.int64]) -> int:
+                next_sample: NDArray[np.int64], samples: Array, iterations: NDArray[np.int64],
+                same_wind: bool) -> int:
     """Steps ``first .. last - 1`` of a prescribed-motion run, sampling as they go; returns the step reached.
 
     Each step: the drift correction from the gap at the old level (as :meth:`Tether.step` does),
@@ -129,7 +130,8 @@ def _run_motion(spec: SolverSpec, work: tuple, history: tuple, state: Array, tim
         correction_z = (origin[1] + dz - z[top]) / correction_time
         _, _, vx, vz = motion_at(axis, motion[1], motion[2], t_new)
         velocity[0], velocity[1] = vx + correction_x, vz + correction_z
-        converged, taken, _ = advance_level(spec, work, history, state, t_old, t_new, velocity, wind)
+        converged, taken, _ = advance_level(spec, work, history, state, t_old, t_new, velocity, wind,
+                                              same_wind or k > first)
         iterations[0] += taken
         if not converged:
             return k
@@ -237,7 +239,7 @@ def run_prescribed_motion(
         reached = _run_motion(
             solver.spec, solver.work, solver.history, state, time_now, step_ends, k, last, motion_array, origin,
             params.sim.position_correction_time, kernel, x, z, velocity, previous, now, sample_times, next_sample,
-            samples, iterations,
+            samples, iterations, solver.same_wind(kernel),
         )
         tether.stats.steps += reached - k
         tether.time = float(time_now[0])

@@ -184,7 +184,7 @@ def _factor(with_hull: bool, z: Array, Y_old: Array, X_old: Array, t_new: float,
             ) -> bool:
     """Evaluate at ``z`` (for the Jacobian's context), build the Jacobian there and factor it; False if singular."""
     (_, _, R, _, _, _, _, ab, pivots, terms, nodes, old_rows, _, f_old, f_new, hull_inputs, js, jf, jw, jp, jv,
-     point, reach) = work
+     point, reach, _, _, _, _) = work
     _evaluate(with_hull, z, Y_old, X_old, t_new, dt, velocity, c, atmosphere, h, wind, theta, old_rows, f_old,
               terms, nodes, hull_inputs, f_new, point, R)
     _jacobian(with_hull, z, Y_old, dt, theta, c, h, terms, hull_inputs, ab, kl, ku, js, jf, jw, jp, jv)
@@ -192,15 +192,27 @@ def _factor(with_hull: bool, z: Array, Y_old: Array, X_old: Array, t_new: float,
 
 
 @compiled
+def _keep_level(z: Array, t: float, terms: Array, rates: Array, cached_level: Array, cached: Array,
+                cached_terms: Array, cached_rates: Array) -> None:
+    """Keep what the last evaluation computed at the converged level: the next step's old level."""
+    cached_level[:] = z
+    cached_terms[:, :] = terms
+    cached_rates[:] = rates
+    cached[0], cached[1] = 1.0, t
+
+
+@compiled
 def implicit_step(with_hull: bool, Y_old: Array, X_old: Array, t_old: float, t_new: float, guess: Array,
                   velocity: Array, c: Array, atmosphere: Array, h: Array, wind: WindKernel, theta: float,
                   tolerance: float, max_iterations: int, line_search_halvings: int, kl: int, ku: int,
-                  work: tuple) -> tuple[bool, int, int]:
+                  work: tuple, reuse_old_level: bool) -> tuple[bool, int, int]:
     """Solve one step from the old level ``(Y_old, X_old)`` at ``t_old`` to ``t_new`` (s), from ``guess``.
 
     Returns ``(converged, Newton iterations, worst row)``; the new level is in ``work[0]``. ``work``:
     the arrays of :class:`StepSolver`. The old level's share of the equations is computed once, with
-    the wind and density at the old positions and time.
+    the wind and density at the old positions and time; when the old level is the one the previous
+    call converged to (same state, bit for bit, same time, and ``reuse_old_level``: the same wind),
+    the node terms and hull rates that call evaluated there are reused instead of recomputed.
 
     Newton builds the Jacobian at the predictor and takes a full step with the backtracking line
     search; later iterations reuse its LU factors while they contract the residual by
@@ -209,16 +221,31 @@ def implicit_step(with_hull: bool, Y_old: Array, X_old: Array, t_old: float, t_n
     returned state both below ``tolerance`` (scaled).
     """
     (z, trial, R, R_trial, update, residual_weights, update_weights, ab, pivots, terms, nodes, old_rows, scratch,
-     f_old, f_new, hull_inputs, _, _, _, _, _, point, reach) = work
+     f_old, f_new, hull_inputs, _, _, _, _, _, point, reach, cached_level, cached, cached_terms, cached_rates) = work
     dt = t_new - t_old
     n_nodes = Y_old.shape[0]
     n_cable = 4 * n_nodes
     # the old level: box rows' share and, with the hull, f(X^k, F^k)
-    positions_into(Y_old, c[C_DS], nodes[0], nodes[1])
-    environment_into(nodes[0], nodes[1], t_old, wind, atmosphere, nodes[2], nodes[3], nodes[4])
-    node_terms_into(Y_old, nodes[2], nodes[3], nodes[4], c, terms)
-    old_level_rows(Y_old, terms, c[C_DS], theta, old_rows, scratch)
-    if with_hull:
+    reuse = reuse_old_level and cached[0] != 0.0 and cached[1] == t_old
+    if reuse:
+        for i in range(n_cable):
+            if cached_level[i] != Y_old.flat[i]:
+                reuse = False
+                break
+        for i in range(X_old.size):
+            if cached_level[n_cable + i] != X_old[i]:
+                reuse = False
+                break
+    if reuse:
+        old_level_rows(Y_old, cached_terms, c[C_DS], theta, old_rows, scratch)
+        f_old[:] = cached_rates
+    else:
+        positions_into(Y_old, c[C_DS], nodes[0], nodes[1])
+        environment_into(nodes[0], nodes[1], t_old, wind, atmosphere, nodes[2], nodes[3], nodes[4])
+        node_terms_into(Y_old, nodes[2], nodes[3], nodes[4], c, terms)
+        old_level_rows(Y_old, terms, c[C_DS], theta, old_rows, scratch)
+    cached[0] = 0.0  # valid again only if this step converges
+    if with_hull and not reuse:
         point[0, 0], point[1, 0] = X_old[0], X_old[1]
         winds_into(wind, point[0], point[1], t_old, -1, point[2], point[3])
         wx, wz = point[2, 0], point[3, 0]
@@ -265,6 +292,7 @@ def implicit_step(with_hull: bool, Y_old: Array, X_old: Array, t_old: float, t_n
                     R[:] = R_trial
                     r_max, worst = t_max, t_worst
                     if u_max <= tolerance and r_max <= tolerance:
+                        _keep_level(z, t_new, terms, f_new, cached_level, cached, cached_terms, cached_rates)
                         return True, iterations, worst
                     continue
             if not _factor(with_hull, z, Y_old, X_old, t_new, dt, velocity, c, atmosphere, h, wind, theta, kl, ku,
@@ -293,6 +321,7 @@ def implicit_step(with_hull: bool, Y_old: Array, X_old: Array, t_old: float, t_n
         r_max, worst = t_max, t_worst
         fresh = False  # the factors now belong to the previous iterate
         if step == 1.0 and u_max <= tolerance and r_max <= tolerance:
+            _keep_level(z, t_new, terms, f_new, cached_level, cached, cached_terms, cached_rates)
             return True, iterations, worst
     if np.isfinite(r_max):
         worst = scaled_max(R, residual_weights)[1]
@@ -361,11 +390,12 @@ class SolverSpec(NamedTuple):
 
 @compiled
 def advance_level(spec: SolverSpec, work: tuple, history: tuple, current: Array, t_old: float, t_new: float,
-                  velocity: Array, wind: WindKernel) -> tuple[bool, int, int]:
+                  velocity: Array, wind: WindKernel, same_wind: bool) -> tuple[bool, int, int]:
     """Advance the flat level ``current = [Y, X]`` from ``t_old`` to ``t_new`` (s) in place; the predictor's
     ``history`` = ``(levels (2, n), steps (2,), count (1,), guess (n,))`` moves on with it.
 
     Returns ``(converged, Newton iterations, worst unknown)``; on failure nothing changes.
+    ``same_wind``: the wind is the one of the previous call (its old-level terms may be reused).
     """
     levels, steps, count, guess = history
     dt = t_new - t_old
@@ -376,6 +406,7 @@ def advance_level(spec: SolverSpec, work: tuple, history: tuple, current: Array,
     converged, iterations, worst = implicit_step(
         spec.with_hull, Y_old, X_old, t_old, t_new, guess, velocity, spec.cable, spec.atmosphere, spec.hull, wind,
         spec.theta, spec.tolerance, spec.max_iterations, spec.line_search_halvings, spec.kl, spec.ku, work,
+        same_wind,
     )
     if converged:
         levels[0, :] = levels[1, :]
@@ -416,13 +447,23 @@ class StepSolver:
             np.zeros((6, 6)), np.zeros((6, 2)), np.zeros((6, 2)), np.zeros((2, 6)), np.zeros((2, 6)),  # Jacobians
             np.zeros((4, 1)),  # the hull's position and its wind, for winds_into
             np.zeros(2 * n, dtype=np.int64),  # the LU's structural reach of each column and row
+            # the last converged level, what was evaluated there, [valid, time]: the next step's old level
+            np.zeros(n), np.zeros(2), np.zeros((nodes, NODE_TERMS)), np.zeros(HULL_STATES),
         )
+        self._last_wind: WindKernel | None = None
         self.history = (np.zeros((2, n)), np.zeros(2), np.zeros(1, dtype=np.int64), np.zeros(n))
         self.stats = StepStats()
 
     def forget(self) -> None:
-        """Drop the predictor's history (the state was replaced)."""
+        """Drop the predictor's history and the kept old level (the state was replaced)."""
         self.history[2][0] = 0
+        self.work[-3][0] = 0.0
+
+    def same_wind(self, wind: WindKernel) -> bool:
+        """True when ``wind`` is the very kernel of the previous step (then its old level may be reused)."""
+        same = wind is self._last_wind
+        self._last_wind = wind  # kept alive, so that identity means the same kernel
+        return same
 
     def saved_history(self) -> tuple[Array, Array, int]:
         """A copy of the predictor's history, for :meth:`restore_history`."""
@@ -439,7 +480,8 @@ class StepSolver:
         ``velocity``: see :func:`_evaluate`. Raises :class:`StepFailureError` (``current`` unchanged).
         """
         converged, iterations, worst = advance_level(
-            self.spec, self.work, self.history, current, float(t_old), float(t_new), velocity, wind
+            self.spec, self.work, self.history, current, float(t_old), float(t_new), velocity, wind,
+            self.same_wind(wind),
         )
         self.stats.newton_iterations += int(iterations)
         if not converged:

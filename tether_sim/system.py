@@ -121,7 +121,7 @@ def record_level_into(state: Array, n_cable: int, c: Array, h: Array, t: float, 
 def _run_recorded(spec: SolverSpec, work: tuple, history: tuple, state: Array, time: Array, step_ends: Array,
                   first: int, last: int, correction_time: float, wind: WindKernel, x: Array, z: Array,
                   correction: Array, gap: Array, rows: Array, row_offset: int, stop_below_anchor: bool,
-                  iterations: NDArray[np.int64]) -> tuple[int, int]:
+                  iterations: NDArray[np.int64], same_wind: bool) -> tuple[int, int]:
     """Steps ``first .. last - 1`` (to ``step_ends[k]``), recording level ``k + 1`` in ``rows[k + 1 - row_offset]``.
 
     Each step is :meth:`CoupledSystem.step`'s: the drift correction from the gap at the old level, then
@@ -140,7 +140,8 @@ def _run_recorded(spec: SolverSpec, work: tuple, history: tuple, state: Array, t
         gap[0], gap[1] = ct_x - x[top], ct_z - z[top]
         gap[2] = max(gap[2], math.hypot(gap[0], gap[1]))
         correction[0], correction[1] = gap[0] / correction_time, gap[1] / correction_time
-        converged, taken, _ = advance_level(spec, work, history, state, t_old, t_new, correction, wind)
+        converged, taken, _ = advance_level(spec, work, history, state, t_old, t_new, correction, wind,
+                                              same_wind or k > first)
         iterations[0] += taken
         if not converged:
             return k, RUN_STEP_FAILED
@@ -385,10 +386,11 @@ class CoupledSystem:
         k = first
         status = RUN_CONVERGED
         while k < last:
+            kernel = self.wind.kernel()
             k, status = _run_recorded(
                 solver.spec, solver.work, solver.history, self._state, time_now, step_ends, k, last,
-                self.sim.position_correction_time, self.wind.kernel(), x, z, correction, gap, rows, row_offset,
-                stop_below_anchor, iterations,
+                self.sim.position_correction_time, kernel, x, z, correction, gap, rows, row_offset,
+                stop_below_anchor, iterations, solver.same_wind(kernel),
             )
             self.stats.newton_iterations += int(iterations[0])
             iterations[0] = 0
