@@ -8,31 +8,44 @@ so there is exactly one place where a default is written down.
 
 Loading validates everything: an unknown key, a missing key, a wrong type or a value outside its
 allowed range raises :class:`ParameterError` with a message that names the dotted key and the range.
+
+The ranges of this table are the only ones: :func:`check_value` is the project's one range check,
+used by the loader, by :meth:`ParameterSpec.check` (the wind models check a parameter-backed value
+through ``parameter_spec(key).check(value)``) and by the ROS nodes' own parameters.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
+import numbers
 import os
 import re
 import sys
 import typing
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import yaml
+from numpy.typing import NDArray
 
 __all__ = [
     "ParameterError",
+    "ParameterSpec",
     "Params",
+    "check_value",
+    "check_values",
     "default_config_path",
     "flatten",
     "load_params",
+    "parameter_spec",
     "parameter_specs",
     "parse_override",
+    "range_text",
     "with_overrides",
 ]
 
@@ -437,50 +450,133 @@ def flatten(tree: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
     return flat
 
 
-def _range_text(meta: Mapping[str, Any], kind: type) -> str:
-    if meta["choices"]:
-        return "one of " + ", ".join(repr(c) for c in meta["choices"])
-    lo, hi = meta["lo"], meta["hi"]
-    left = "(" if meta["lo_open"] else "["
-    right = ")" if meta["hi_open"] else "]"
+RANGE_KINDS: dict[type, str] = {
+    float: "a number",
+    int: "an integer",
+    bool: "true or false",
+    str: "a string",
+    list: "a list of strings",
+}
+"""What each kind of value is called in a range text (``kind`` of :func:`check_value`)."""
+
+
+def range_text(
+    kind: type,
+    lo: float | None = None,
+    hi: float | None = None,
+    lo_open: bool = False,
+    hi_open: bool = False,
+    choices: Sequence[str] | None = None,
+) -> str:
+    """The allowed values as the parameter table and the error messages write them.
+
+    ``'a number in (0, 80]'``, ``'an integer in [3, 100000]'``, ``"one of 'isa', 'fixed'"``,
+    ``'true or false'``; an open end is ``(`` or ``)``, a missing bound ``-inf`` or ``inf``.
+    """
+    if choices:
+        return "one of " + ", ".join(repr(c) for c in choices)
+    name = RANGE_KINDS[kind]
+    if kind not in (float, int):
+        return name
+    left = "(" if lo_open else "["
+    right = ")" if hi_open else "]"
     lo_text = "-inf" if lo is None else f"{lo:g}"
     hi_text = "inf" if hi is None else f"{hi:g}"
-    name = {float: "a number", int: "an integer", bool: "true or false", str: "a string"}[kind]
-    if kind in (float, int):
-        return f"{name} in {left}{lo_text}, {hi_text}{right}"
-    return name
+    return f"{name} in {left}{lo_text}, {hi_text}{right}"
 
 
-def _check_value(key: str, value: Any, kind: type, meta: Mapping[str, Any]) -> Any:
-    """Type-check and range-check one value; returns it converted to ``kind``."""
-    allowed = _range_text(meta, kind)
+def _inside(value: Any, lo: float | None, hi: float | None, lo_open: bool, hi_open: bool) -> Any:
+    """``lo <= value <= hi`` (open ends strict), elementwise for arrays; NaN is never inside."""
+    above = True if lo is None else (value > lo if lo_open else value >= lo)
+    below = True if hi is None else (value < hi if hi_open else value <= hi)
+    return above & below
+
+
+def check_value(
+    name: str,
+    value: Any,
+    kind: type = float,
+    lo: float | None = None,
+    hi: float | None = None,
+    lo_open: bool = False,
+    hi_open: bool = False,
+    choices: Sequence[str] | None = None,
+    *,
+    unit: str = "",
+    error: type[ValueError] = ParameterError,
+) -> Any:
+    """``value`` converted to ``kind``, or ``error`` naming ``name``, the value and the allowed range.
+
+    The one range check of the project: the parameter table (:meth:`ParameterSpec.check`), the
+    nodes' own parameters (:class:`tether_sim_ros.parameters.NodeParameter`) and the plausibility
+    limits of the wind models (:mod:`tether_sim.wind.limits`) all call it. ``kind``: float (any
+    finite real number, ints included), int (an integer, or a float with an integral value), bool,
+    str (one of ``choices`` if given) or list (a list of strings; None is the empty list). ``unit``
+    (if given) follows the range in the message: ``"x = 2e7: expected a number in [-1e+07, 1e+07] m"``.
+    The message is one line: ``"wind.speed = 500.0: expected a number in [0, 80]"``.
+    """
+    allowed = range_text(kind, lo, hi, lo_open, hi_open, choices) + (f" {unit}" if unit else "")
+
+    def bad(shown: Any = value) -> ValueError:
+        return error(f"{name} = {shown!r}: expected {allowed}")
+
     if kind is bool:
         if not isinstance(value, bool):
-            raise ParameterError(f"{key} = {value!r}: expected {allowed}")
+            raise bad()
         return value
     if kind is str:
-        if not isinstance(value, str):
-            raise ParameterError(f"{key} = {value!r}: expected {allowed}")
-        if meta["choices"] and value not in meta["choices"]:
-            raise ParameterError(f"{key} = {value!r}: expected {allowed}")
+        if not isinstance(value, str) or (choices and value not in choices):
+            raise bad()
         return value
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ParameterError(f"{key} = {value!r}: expected {allowed}")
+    if kind is list:
+        if value is None:
+            return []
+        if isinstance(value, (str, bytes)) or not isinstance(value, Iterable):
+            raise bad()
+        items = list(value)
+        if not all(isinstance(item, str) for item in items):
+            raise bad()
+        return items
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
+        raise bad()
     if kind is int:
-        if isinstance(value, float):
-            if not value.is_integer():
-                raise ParameterError(f"{key} = {value!r}: expected {allowed}")
-            value = int(value)
+        if not isinstance(value, numbers.Integral):
+            if not (math.isfinite(value) and float(value).is_integer()):
+                raise bad()
+        number: int | float = int(value)
     else:
-        value = float(value)
-        if not math.isfinite(value):
-            raise ParameterError(f"{key} = {value!r}: expected {allowed}")
-    lo, hi = meta["lo"], meta["hi"]
-    too_low = lo is not None and (value <= lo if meta["lo_open"] else value < lo)
-    too_high = hi is not None and (value >= hi if meta["hi_open"] else value > hi)
-    if too_low or too_high:
-        raise ParameterError(f"{key} = {value!r}: expected {allowed}")
-    return value
+        number = float(value)
+        if not math.isfinite(number):
+            raise bad(number)
+    if not _inside(number, lo, hi, lo_open, hi_open):
+        raise bad(number)
+    return number
+
+
+def check_values(
+    name: str,
+    values: Any,
+    lo: float | None = None,
+    hi: float | None = None,
+    lo_open: bool = False,
+    hi_open: bool = False,
+    *,
+    unit: str = "",
+    error: type[ValueError] = ParameterError,
+) -> NDArray[np.float64]:
+    """:func:`check_value` (kind float) of every element of an array: the float array, or ``error``
+    naming the first bad element and its index (``"x = nan (at index (1,)): expected ..."``)."""
+    allowed = range_text(float, lo, hi, lo_open, hi_open) + (f" {unit}" if unit else "")
+    try:
+        array = np.asarray(values, dtype=float)
+    except (TypeError, ValueError):
+        raise error(f"{name} = {values!r}: expected real numbers, each {allowed}") from None
+    good = np.isfinite(array) & _inside(array, lo, hi, lo_open, hi_open)
+    if not np.all(good):
+        index = tuple(int(i) for i in np.argwhere(~good)[0])
+        where = f" (at index {index})" if array.ndim else ""
+        raise error(f"{name} = {float(array[index])!r}{where}: expected {allowed}")
+    return array
 
 
 def _build_section(name: str, cls: type, values: Mapping[str, Any], where: str) -> Any:
@@ -498,7 +594,10 @@ def _build_section(name: str, cls: type, values: Mapping[str, Any], where: str) 
         dotted = f"{name}.{key}"
         if key not in values:
             raise ParameterError(f"{dotted}: missing{where}")
-        kwargs[key] = _check_value(dotted, values[key], hints[key], spec.metadata)
+        meta = spec.metadata
+        kwargs[key] = check_value(
+            dotted, values[key], hints[key], meta["lo"], meta["hi"], meta["lo_open"], meta["hi_open"], meta["choices"]
+        )
     return cls(**kwargs)
 
 
@@ -582,7 +681,12 @@ def with_overrides(params: Params, overrides: Mapping[str, Any]) -> Params:
 
 @dataclass(frozen=True)
 class ParameterSpec:
-    """Documentation of one parameter: for the README table and for ROS parameter descriptors."""
+    """One parameter of the table: for the README table, the ROS parameter descriptors and every check.
+
+    ``lo``/``hi`` (open ends with ``lo_open``/``hi_open``) bound numbers, ``choices`` strings;
+    ``allowed`` is the range as text (:func:`range_text`). :meth:`check` is the check the loader,
+    the nodes and the wind models apply to a value of this parameter.
+    """
 
     name: str
     kind: type
@@ -592,26 +696,45 @@ class ParameterSpec:
     lo: float | None
     hi: float | None
     choices: tuple[str, ...] | None
+    lo_open: bool = False
+    hi_open: bool = False
+
+    def check(self, value: Any) -> Any:
+        """``value`` converted to this parameter's kind, or :class:`ParameterError` naming the key and the range."""
+        return check_value(self.name, value, self.kind, self.lo, self.hi, self.lo_open, self.hi_open, self.choices)
 
 
 def parameter_specs() -> list[ParameterSpec]:
     """Every parameter of the tree, in declaration order."""
-    specs = []
+    return list(_spec_table().values())
+
+
+def parameter_spec(name: str) -> ParameterSpec:
+    """The spec of the dotted key ``name`` (e.g. ``'wind.speed'``); KeyError naming it if there is none."""
+    try:
+        return _spec_table()[name]
+    except KeyError:
+        raise KeyError(f"{name}: not a parameter of the table") from None
+
+
+@functools.cache
+def _spec_table() -> dict[str, ParameterSpec]:
+    specs = {}
     for section, cls in _section_types().items():
         hints = typing.get_type_hints(cls)
         for f in dataclasses.fields(cls):
             meta = f.metadata
-            specs.append(
-                ParameterSpec(
-                    name=f"{section}.{f.name}",
-                    kind=hints[f.name],
-                    unit=meta["unit"],
-                    doc=meta["doc"],
-                    allowed=_range_text(meta, hints[f.name]),
-                    lo=meta["lo"],
-                    hi=meta["hi"],
-                    choices=meta["choices"],
-                )
+            kind = hints[f.name]
+            specs[f"{section}.{f.name}"] = ParameterSpec(
+                name=f"{section}.{f.name}",
+                kind=kind,
+                unit=meta["unit"],
+                doc=meta["doc"],
+                allowed=range_text(kind, meta["lo"], meta["hi"], meta["lo_open"], meta["hi_open"], meta["choices"]),
+                lo=meta["lo"],
+                hi=meta["hi"],
+                choices=meta["choices"],
+                lo_open=meta["lo_open"],
+                hi_open=meta["hi_open"],
             )
     return specs
-
