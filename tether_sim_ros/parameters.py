@@ -5,7 +5,10 @@ Physics parameters (``tether.length``, ``gust.speed``, ...) are declared from
 defaults of ``config/kari_32m.yaml`` (the file the command line reads); ``--ros-args -p key:=value``
 and ``--ros-args --params-file FILE`` override them as usual (the shipped file's ``/**:`` matches
 every node). Values are validated by the core (:func:`tether_sim.params.with_overrides`), so the
-nodes accept exactly what the command line accepts.
+nodes accept exactly what the command line accepts; a node's own parameters go through the same
+check (:func:`tether_sim.params.check_value`), and every descriptor's range and constraint text are
+the table's (``floating_point_range``/``integer_range`` = ``[lo, hi]``, ``additional_constraints`` =
+the allowed text; ROS ranges are closed, so an open end is enforced by the check only).
 
 * At start, an invalid value raises :class:`StartupParameterError` (the runner prints it and exits
   with status 2).
@@ -15,7 +18,6 @@ nodes accept exactly what the command line accepts.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -25,7 +27,16 @@ from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValu
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
-from tether_sim.params import ParameterError, Params, flatten, load_params, parameter_specs, with_overrides
+from tether_sim.params import (
+    ParameterError,
+    Params,
+    check_value,
+    flatten,
+    load_params,
+    parameter_specs,
+    range_text,
+    with_overrides,
+)
 
 __all__ = ["NodeParameter", "ParameterSet", "StartupParameterError"]
 
@@ -55,48 +66,16 @@ class NodeParameter:
     read_only: bool = False
 
     def allowed(self) -> str:
-        if self.choices:
-            return "one of " + ", ".join(repr(c) for c in self.choices)
-        if self.kind in (float, int):
-            left = "(" if self.lo_open else "["
-            right = ")" if self.hi_open else "]"
-            lo = "-inf" if self.lo is None else f"{self.lo:g}"
-            hi = "inf" if self.hi is None else f"{self.hi:g}"
-            return f"{'a number' if self.kind is float else 'an integer'} in {left}{lo}, {hi}{right}"
-        return {bool: "true or false", str: "a string", list: "a list of strings"}[self.kind]
+        """The allowed values as text, as the parameter table writes them (:func:`tether_sim.params.range_text`)."""
+        return range_text(self.kind, self.lo, self.hi, self.lo_open, self.hi_open, self.choices)
 
     def check(self, value: Any) -> Any:
-        """The value converted to ``kind``, or ParameterError naming the parameter and the allowed values."""
-        bad = ParameterError(f"{self.name} = {value!r}: expected {self.allowed()}")
-        if self.kind is bool:
-            if not isinstance(value, bool):
-                raise bad
-            return value
-        if self.kind is str:
-            if not isinstance(value, str) or (self.choices and value not in self.choices):
-                raise bad
-            return value
-        if self.kind is list:
-            if value is None:
-                return []
-            if not all(isinstance(v, str) for v in value):
-                raise bad
-            return list(value)
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise bad
-        if self.kind is int:
-            if isinstance(value, float) and not value.is_integer():
-                raise bad
-            value = int(value)
-        else:
-            value = float(value)
-            if not math.isfinite(value):
-                raise bad
-        if self.lo is not None and (value <= self.lo if self.lo_open else value < self.lo):
-            raise bad
-        if self.hi is not None and (value >= self.hi if self.hi_open else value > self.hi):
-            raise bad
-        return value
+        """The value converted to ``kind``, or ParameterError naming the parameter and the allowed values.
+
+        The table's check (:func:`tether_sim.params.check_value`), so a node's own parameter is
+        refused with the same one-line message as a physics parameter.
+        """
+        return check_value(self.name, value, self.kind, self.lo, self.hi, self.lo_open, self.hi_open, self.choices)
 
 
 def _descriptor(description: str, unit: str, allowed: str, kind: type, lo: Any, hi: Any, read_only: bool) -> Any:
