@@ -2,12 +2,24 @@
 
 from __future__ import annotations
 
+import math
 import textwrap
 from pathlib import Path
 
+import numpy as np
 import pytest
 
-from tether_sim.params import ParameterError, load_params, parameter_specs, parse_override, with_overrides
+from tether_sim.params import (
+    ParameterError,
+    check_value,
+    check_values,
+    load_params,
+    parameter_spec,
+    parameter_specs,
+    parse_override,
+    range_text,
+    with_overrides,
+)
 
 
 def test_defaults_are_the_notes_tether() -> None:
@@ -103,3 +115,76 @@ def test_readme_parameter_table_is_current() -> None:
     start = readme.index("<!-- params-table:start -->\n") + len("<!-- params-table:start -->\n")
     end = readme.index("<!-- params-table:end -->")
     assert readme[start:end] == parameter_table(load_params()), "regenerate it with: tether-sim params"
+
+
+# ---------------------------------------------------------------------------------------------
+# The one range check (check_value), used by the loader, the nodes and the wind models
+# ---------------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("args", "expected"),
+    [
+        (("a", 3, float, 0.0, 5.0), 3.0),
+        (("a", np.float32(2.5), float, 0.0, 5.0), 2.5),
+        (("n", 4.0, int, 3, 10), 4),
+        (("n", np.int64(7), int, 3, 10), 7),
+        (("flag", False, bool), False),
+        (("model", "isa", str, None, None, False, False, ("isa", "fixed")), "isa"),
+        (("topics", ("/a", "/b"), list), ["/a", "/b"]),
+        (("topics", None, list), []),
+    ],
+)
+def test_check_value_converts_to_the_kind(args: tuple, expected: object) -> None:
+    value = check_value(*args)
+    assert value == expected and type(value) is type(expected)
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (("a", 0.0, float, 0.0, 5.0, True), "a = 0.0: expected a number in (0, 5]"),
+        (("a", 5.0, float, 0.0, 5.0, False, True), "a = 5.0: expected a number in [0, 5)"),
+        (("a", float("inf"), float), "a = inf: expected a number in [-inf, inf]"),
+        (("a", True, float, 0.0, 5.0), "a = True: expected a number in [0, 5]"),
+        (("a", "3", float, 0.0, 5.0), "a = '3': expected a number in [0, 5]"),
+        (("n", 2.5, int, 0, 5), "n = 2.5: expected an integer in [0, 5]"),
+        (("flag", 1, bool), "flag = 1: expected true or false"),
+        (("topics", "/a", list), "topics = '/a': expected a list of strings"),
+        (("topics", ["/a", 1], list), "topics = ['/a', 1]: expected a list of strings"),
+    ],
+)
+def test_check_value_refuses_with_one_line_naming_the_range(args: tuple, message: str) -> None:
+    with pytest.raises(ParameterError) as caught:
+        check_value(*args)
+    assert str(caught.value) == message
+
+
+def test_check_value_with_a_unit_and_another_error_type() -> None:
+    with pytest.raises(ValueError, match=r"^x = 20000000\.0: expected a number in \[-1e\+07, 1e\+07\] m$") as caught:
+        check_value("x", 2e7, float, -1e7, 1e7, unit="m", error=ValueError)
+    assert not isinstance(caught.value, ParameterError)
+    with pytest.raises(ValueError, match=r"^x = nan \(at index \(1, 0\)\): expected a number in \[0, 1\]$"):
+        check_values("x", [[0.5], [float("nan")]], 0.0, 1.0)
+
+
+def test_every_spec_checks_as_the_loader_does() -> None:
+    """ParameterSpec.check is the loader's check: the same values refused with the same message."""
+    base = load_params()
+    for spec in parameter_specs():
+        assert parameter_spec(spec.name) is not None and spec.allowed == range_text(
+            spec.kind, spec.lo, spec.hi, spec.lo_open, spec.hi_open, spec.choices
+        )
+        if spec.kind is not float:
+            continue
+        for bad in (
+            spec.lo if spec.lo_open else math.nextafter(spec.lo, -math.inf),
+            spec.hi if spec.hi_open else math.nextafter(spec.hi, math.inf),
+        ):
+            with pytest.raises(ParameterError) as direct:
+                spec.check(bad)
+            with pytest.raises(ParameterError) as loaded:
+                with_overrides(base, {spec.name: bad})
+            assert str(direct.value) == str(loaded.value)
+    with pytest.raises(KeyError, match=r"wind\.gale: not a parameter"):
+        parameter_spec("wind.gale")

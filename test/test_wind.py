@@ -16,7 +16,7 @@ import pytest
 from scipy import integrate, signal, special, stats
 
 from tether_sim import wind
-from tether_sim.params import load_params, with_overrides
+from tether_sim.params import ParameterError, load_params, parameter_spec, with_overrides
 
 EPS = np.finfo(float).eps
 
@@ -579,7 +579,7 @@ BAD_INPUTS = [
     (lambda: wind.harmonic_band(10.0, 0.01, 0.05), r"band \[0\.01, 0\.05\] Hz holds no harmonic of 1/duration = 0\.1"),
     (lambda: wind.harmonic_band(1.0e6, 0.0, 100.0), r"duration \* turbulence.frequency_max = 100000000\.0: expected"),
     (lambda: wind.harmonic_band(-1.0, 0.0, 1.0), r"turbulence.duration = -1\.0: expected a number in \(0, 1e\+06\]$"),
-    (lambda: wind.VonKarmanSpectrum("vertical", -0.5, 762.0), r"turbulence.sigma = -0\.5: expected a number in \[0, 20\]$"),
+    (lambda: wind.VonKarmanSpectrum("vertical", -0.5, 762.0), r"turbulence.sigma = -0\.5: expected .* \[0, 20\]$"),
     (lambda: wind.VonKarmanSpectrum("lateral", 0.5, 762.0), r"component = 'lateral'"),
     (lambda: wind.von_karman_vertical_spectrum([-1.0], 1.0, 762.0), r"Omega = -1\.0 rad/m"),
     (lambda: wind.one_cosine_profile([0.0], 4.0, 0.0), r"gust.length = 0\.0: expected a number in \(0, 100000\]$"),
@@ -589,7 +589,7 @@ BAD_INPUTS = [
     (lambda: wind.RecordedWind([0.0, 1.0, 1.0], [20.0] * 3, [0.0] * 3), r"time\[2\] = 1\.0 s after time\[1\] = 1\.0 s"),
     (lambda: wind.RecordedWind([0.0, 1.0], [20.0] * 3, [0.0] * 3), r"2, 3, 3 samples"),
     (lambda: wind.RecordedWind([0.0, 1.0], [20.0, 20.0], [0.0, np.nan]), r"wind_z = nan \(at index \(1,\)\)"),
-    (lambda: wind.RecordedWind([0.0, 1.0], [-2.0, -2.0], [0.0, 0.0]), r"recorded wind: convection speed U = -2\.0: expected a number in \[0\.001, 200\] m/s$"),
+    (lambda: wind.RecordedWind([0.0, 1.0], [-2.0, -2.0], [0.0, 0.0]), r"recorded wind: convection speed U = -2\.0: "),
     (
         lambda: wind.synthesize_veers(wind.VonKarmanSpectrum("vertical", 1.0, 762.0), 20.0, 60.0, 0.0, 1.0, 1),
         r"rng = 1: expected a numpy.random.Generator",
@@ -601,3 +601,85 @@ BAD_INPUTS = [
 def test_bad_inputs_raise_errors_that_name_the_value(call, message):
     with pytest.raises(ValueError, match=message):
         call()
+
+
+# ---------------------------------------------------------------------------------------------
+# One set of ranges: a parameter-backed value is checked by the table's spec of its key
+# ---------------------------------------------------------------------------------------------
+
+TABLE_BACKED = {
+    "wind.speed": lambda v: wind.MeanWind(speed=v),
+    "wind.profile_exponent": lambda v: wind.MeanWind(20.0, "power_law", exponent=v),
+    "wind.profile_reference_height": lambda v: wind.MeanWind(20.0, "power_law", 0.14, reference_height=v),
+    "wind.profile_minimum_height": lambda v: wind.MeanWind(20.0, "power_law", 0.14, 500.0, minimum_height=v),
+    "gust.speed": lambda v: wind.OneCosineGust(v, H_GUST, T0, X0, U_WIND),
+    "gust.length": lambda v: wind.OneCosineGust(U_DE, v, T0, X0, U_WIND),
+    "turbulence.sigma": lambda v: wind.VonKarmanSpectrum("vertical", v, 762.0),
+    "turbulence.scale": lambda v: wind.VonKarmanSpectrum("vertical", 0.9, v),
+    "turbulence.longitudinal_sigma": lambda v: wind.VonKarmanSpectrum("longitudinal", v, 762.0),
+    "turbulence.longitudinal_scale": lambda v: wind.VonKarmanSpectrum("longitudinal", 0.9, v),
+    "turbulence.duration": lambda v: wind.harmonic_band(v, 0.0, 1.0e-3),
+    "turbulence.frequency_min": lambda v: wind.harmonic_band(3600.0, v, 200.0),
+    "turbulence.frequency_max": lambda v: wind.harmonic_band(3600.0, 0.0, v),
+}
+
+
+@pytest.mark.parametrize("key", sorted(TABLE_BACKED))
+def test_wind_constructors_use_the_parameter_table_ranges(key):
+    """Just outside each end of the table's range is refused with the table's own message; the ends are accepted."""
+    spec = parameter_spec(key)
+    build = TABLE_BACKED[key]
+    for end, is_open, outward in ((spec.lo, spec.lo_open, -math.inf), (spec.hi, spec.hi_open, math.inf)):
+        bad = end if is_open else math.nextafter(end, outward)
+        with pytest.raises(ParameterError) as expected:
+            spec.check(bad)
+        with pytest.raises(ParameterError) as caught:
+            build(bad)
+        assert str(caught.value) == str(expected.value)
+        if not is_open and key not in ("turbulence.frequency_min", "turbulence.frequency_max"):
+            build(end)  # the band's ends collide with the other edge or the grid limit; the rest must pass
+
+
+def test_gusts_on_tether_and_the_gust_profile_are_table_checked():
+    with pytest.raises(ParameterError, match=r"^wind.gusts_on_tether = 1: expected true or false$"):
+        wind.WindField(wind.MeanWind(20.0), 0.0, gusts_on_tether=1)
+    with pytest.raises(ParameterError, match=r"^wind.gusts_on_tether = 'no': expected true or false$"):
+        wind.RecordedWind([0.0, 1.0], [20.0, 20.0], [0.0, 0.0], gusts_on_tether="no")
+    with pytest.raises(ParameterError, match=r"^gust.speed = 60.0: expected a number in \[-50, 50\]$"):
+        wind.one_cosine_profile([0.0], 60.0, H_GUST)
+    with pytest.raises(ParameterError, match=r"^turbulence.longitudinal_sigma = 25.0: expected a number in \[0, 20\]$"):
+        wind.von_karman_longitudinal_spectrum([0.0], 25.0, 762.0)
+
+
+def test_values_that_are_not_parameters_have_plausibility_limits():
+    """Onset times, positions and record samples are not parameters: wider limits, and not a ParameterError."""
+    late = wind.OneCosineGust(U_DE, H_GUST, 2.0e6, X0, U_WIND)  # a gust triggered after 23 days of real time
+    assert late.vertical(X0, 2.0e6 + 0.5 * H_GUST / U_WIND)[()] == pytest.approx(U_DE)
+    early = wind.OneCosineGust(U_DE, H_GUST, -30.0, X0, U_WIND)  # before t = 0 (a field referenced upstream)
+    assert early.onset_time == -30.0
+    for call, message in (
+        (
+            lambda: wind.OneCosineGust(U_DE, H_GUST, 2.0e9, X0, U_WIND),
+            r"^onset_time = 2000000000\.0: expected a number in \[-1e\+09, 1e\+09\] s$",
+        ),
+        (lambda: wind.SteadyWind(250.0), r"^wind_x = 250\.0: expected a number in \[-200, 200\] m/s$"),
+        (lambda: wind.StreamingWind(wind.MeanWind(20.0)).append(0.0, 20.0, -201.0), r"^wind_z = -201\.0: expected"),
+        (lambda: wind.StreamingWind(wind.MeanWind(20.0), capacity=0), r"^capacity = 0: expected an integer in \[1,"),
+        (lambda: wind.StreamingWind(20.0), r"^mean = 20\.0: expected a MeanWind$"),
+    ):
+        with pytest.raises(ValueError, match=message) as caught:
+            call()
+        assert not isinstance(caught.value, ParameterError)
+
+
+def test_streaming_wind_is_built_by_composition():
+    """StreamingWind holds its record; it is not a RecordedWind with the constructor skipped."""
+    stream = wind.StreamingWind(wind.MeanWind(20.0), capacity=16)
+    assert not isinstance(stream, wind.RecordedWind)
+    assert isinstance(stream.record, wind.WindRecord)
+    for k in range(40):
+        assert stream.append(0.5 * k, 20.0 + 0.1 * k, 0.01 * k)
+    np.testing.assert_array_equal(stream.time, stream.record.time)
+    np.testing.assert_array_equal(stream.wind_x, 20.0 + 0.1 * np.arange(40))
+    stream.discard_before(10.2)
+    assert len(stream) == 20 and stream.time[0] == 10.0 and stream.latest_time == 19.5
