@@ -512,7 +512,7 @@ def check_value(
     limits of the wind models (:mod:`tether_sim.wind.limits`) all call it. ``kind``: float (any
     finite real number, ints included), int (an integer, or a float with an integral value), bool,
     str (one of ``choices`` if given) or list (a list of strings; None is the empty list). ``unit``
-    (if given) follows the range in the message: ``"x = 2e7: expected a number in [-1e+07, 1e+07] m"``.
+    (if given) follows the range in the message: ``"x = 20000000.0: expected a number in [-1e+07, 1e+07] m"``.
     The message is one line: ``"wind.speed = 500.0: expected a number in [0, 80]"``.
     """
     allowed = range_text(kind, lo, hi, lo_open, hi_open, choices) + (f" {unit}" if unit else "")
