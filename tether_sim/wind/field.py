@@ -43,8 +43,6 @@ LONGITUDINAL_PHASE_STREAM = 1
 """Spawn key of the along-wind phases: ``SeedSequence(seed, spawn_key=(1,))``, independent of the vertical ones."""
 
 
-
-
 class WindModel(Protocol):
     """What the simulator needs from a wind model (all velocities in m/s, ground frame)."""
 
@@ -63,8 +61,6 @@ class WindModel(Protocol):
     def kernel(self) -> WindKernel:
         """The model as a :class:`WindKernel`, for the compiled step (valid until the model changes)."""
         ...
-
-
 
 
 @dataclass(frozen=True, eq=False)
@@ -123,8 +119,6 @@ class FrozenTurbulence:
         if self.longitudinal is None:
             return np.zeros_like(retarded)
         return self.longitudinal._at(retarded)
-
-
 
 
 @dataclass(frozen=True, eq=False)

@@ -61,6 +61,11 @@ _PARAMETERS: dict[Component, tuple[str, str]] = {
 """The table keys of each component's intensity and scale: the ranges their values are checked by."""
 
 
+def _one_sided(omega_spatial: FloatArray) -> None:
+    """A one-sided spectrum is defined for Omega >= 0 (rad/m) only."""
+    if (omega_spatial < 0.0).any():
+        bad = float(omega_spatial[omega_spatial < 0.0].flat[0])
+        raise ValueError(f"spatial frequency Omega = {bad!r} rad/m: a one-sided spectrum needs Omega >= 0")
 
 
 def _spectrum_inputs(
@@ -68,9 +73,7 @@ def _spectrum_inputs(
 ) -> tuple[FloatArray, float, float]:
     """Checked Omega (rad/m, >= 0), and sigma and scale by the table's specs of ``component``."""
     omega_spatial = limits.array("spatial frequency Omega", spatial_frequency, limits.MAX_SPATIAL_FREQUENCY, "rad/m")
-    if (omega_spatial < 0.0).any():
-        bad = float(omega_spatial[omega_spatial < 0.0].flat[0])
-        raise ValueError(f"spatial frequency Omega = {bad!r} rad/m: a one-sided spectrum needs Omega >= 0")
+    _one_sided(omega_spatial)
     sigma_key, scale_key = _PARAMETERS[component]
     return omega_spatial, limits.parameter(sigma_key, sigma), limits.parameter(scale_key, scale)
 
@@ -132,9 +135,7 @@ class VonKarmanSpectrum:
         return self._spatial(omega)
 
     def _spatial(self, omega_spatial: FloatArray) -> FloatArray:
-        if (omega_spatial < 0.0).any():
-            bad = float(omega_spatial[omega_spatial < 0.0].flat[0])
-            raise ValueError(f"spatial frequency Omega = {bad!r} rad/m: a one-sided spectrum needs Omega >= 0")
+        _one_sided(omega_spatial)
         if self.component == "vertical":
             return _vertical_spectrum(omega_spatial, float(self.sigma), float(self.scale))
         return _longitudinal_spectrum(omega_spatial, float(self.sigma), float(self.scale))
