@@ -1,7 +1,7 @@
 """gust_node: the wind at the anchor, as a ground-station anemometer would measure it, on /wind.
 
-The wind comes from the core's models (no second implementation), evaluated at the anchor
-``(x, z) = (0, 0)`` with the field's reference position at the anchor (parameter ``model``):
+The wind is the core's :func:`tether_sim.simulation.anchor_wind` (the same models and names as the
+command line's), evaluated at the anchor ``(x, z) = (0, 0)`` (parameter ``model``):
 
 * ``steady``: the mean wind ``wind.speed``;
 * ``gust``: the one-cosine gust of ``gust.*`` whose front passes the anchor at ``gust.start``
@@ -22,7 +22,6 @@ from __future__ import annotations
 import math
 import sys
 from collections.abc import Sequence
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -31,10 +30,10 @@ from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from std_srvs.srv import Trigger
 
-from tether_sim.bag import BagError, decode, read_bag
 from tether_sim.messages import wind_message
 from tether_sim.params import Params
-from tether_sim.wind import MeanWind, OneCosineGust, RecordedWind, WindField
+from tether_sim.simulation import ANCHOR_WIND_MODELS, anchor_wind, with_triggered_gust
+from tether_sim.system import TrimError
 from tether_sim_ros.conversions import fill
 from tether_sim_ros.parameters import NodeParameter, ParameterSet, StartupParameterError
 from tether_sim_ros.qos import OUTPUT_QOS
@@ -46,7 +45,7 @@ PHYSICS = ("wind", "gust", "turbulence", "sim.dt")
 PARAMETERS = (
     NodeParameter("model", "gust", "wind model at the anchor: steady, gust (one-cosine, front at the anchor at "
                   "gust.start), turbulence (von Karman), file (CSV or bag /wind)", kind=str,
-                  choices=("steady", "gust", "turbulence", "file")),
+                  choices=ANCHOR_WIND_MODELS),
     NodeParameter("file", "", "model 'file': CSV 't_s, wind_x_mps, wind_z_mps' or an MCAP bag with /wind", kind=str),
     NodeParameter("rate", 0.0, "samples per second (of model time); 0: 1/sim.dt", "Hz", lo=0.0, hi=1000.0),
     NodeParameter("lead", 1.0, "fast mode: publish samples up to this much model time ahead of /clock, so the "
@@ -56,34 +55,6 @@ PARAMETERS = (
 )
 
 
-def load_wind_file(path: str) -> RecordedWind:
-    """A CSV (``t_s, wind_x_mps, wind_z_mps``) or the /wind topic of a bag, as a record starting at t = 0."""
-    source = Path(path)
-    if not source.is_file():
-        raise StartupParameterError(f"file = {path!r}: no such file")
-    if source.suffix == ".mcap":
-        rows = []
-        try:
-            for m in read_bag(source, ["/wind"]):
-                msg = decode(m.type, m.data)
-                rows.append((msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec, msg.vector.x, msg.vector.z))
-        except BagError as exc:
-            raise StartupParameterError(f"file = {path!r}: {exc}") from None
-        table = np.array(rows, dtype=float).reshape(-1, 3)
-    else:
-        try:
-            table = np.loadtxt(source, delimiter=",", skiprows=1, ndmin=2)
-        except ValueError as exc:
-            message = f"file = {path!r}: expected CSV columns t_s, wind_x_mps, wind_z_mps: {exc}"
-            raise StartupParameterError(message) from None
-    if table.shape[0] < 2 or table.shape[1] < 3:
-        raise StartupParameterError(f"file = {path!r}: needs at least two samples of t_s, wind_x_mps, wind_z_mps")
-    try:
-        return RecordedWind(table[:, 0] - table[0, 0], table[:, 1], table[:, 2], measured_at_x=0.0)
-    except ValueError as exc:
-        raise StartupParameterError(f"file = {path!r}: {exc}") from None
-
-
 class GustNode(Node):
     """The /wind publisher (see the module docstring)."""
 
@@ -91,7 +62,6 @@ class GustNode(Node):
         super().__init__(NAME)
         self.settings = ParameterSet(self, PARAMETERS, physics=PHYSICS, on_change=self._on_parameters)
         self.sim_time = bool(self.get_parameter("use_sim_time").value)
-        self._triggered: list[OneCosineGust] = []
         self._build()
         self._publisher = self.create_publisher(Vector3Stamped, "wind", OUTPUT_QOS)
         self.create_service(Trigger, "~/trigger_gust", self._on_trigger)
@@ -111,13 +81,11 @@ class GustNode(Node):
         rate = self.settings["rate"]
         self.period = params.sim.dt if rate <= 0.0 else 1.0 / rate
         self.period_ns = round(self.period * 1e9)
-        kind = self.settings["model"]
-        if kind == "file":
-            self.model: Any = load_wind_file(self.settings["file"])
-        else:
-            field_kind = {"steady": "none", "gust": "discrete", "turbulence": "turbulence"}[kind]
-            self.model = WindField.from_params(params, hull_x0=0.0, kind=field_kind)
-        self.speed = MeanWind.from_params(params.wind).speed
+        try:
+            self.base = anchor_wind(params, self.settings["model"], self.settings["file"])
+        except (ValueError, TrimError) as exc:
+            raise StartupParameterError(str(exc)) from None
+        self.model: Any = self.base
 
     def _on_parameters(self, changes: dict[str, Any]) -> None:
         try:
@@ -130,10 +98,9 @@ class GustNode(Node):
         self.get_logger().info(f"wind model rebuilt after {', '.join(sorted(changes))} changed")
 
     def wind_at(self, t: float) -> tuple[float, float]:
-        """The wind (m/s) at the anchor at model time ``t`` (s)."""
+        """The wind (m/s) at the anchor at model time ``t`` (s), triggered gusts included."""
         wx, wz = self.model.velocity(np.zeros(1), np.zeros(1), t)
-        vertical = float(wz[0]) + sum(float(g.vertical(np.zeros(1), t)[0]) for g in self._triggered)
-        return float(wx[0]), vertical
+        return float(wx[0]), float(wz[0])
 
     def _ready(self) -> bool:
         return self._publisher.get_subscription_count() >= self.settings["wait_for_subscribers"]
@@ -162,7 +129,7 @@ class GustNode(Node):
         clock_ns = msg.clock.sec * 1_000_000_000 + msg.clock.nanosec
         if clock_ns < self._last_clock:  # the simulator was reset: time starts again
             self._next = 0
-            self._triggered.clear()
+            self.model = self.base  # without the gusts triggered before
         self._last_clock = clock_ns
         self._follow_clock()
 
@@ -185,11 +152,15 @@ class GustNode(Node):
         del request
         gust = self.settings.params.gust
         now = self._now_s()
-        self._triggered.append(OneCosineGust(gust.speed, gust.length, now, 0.0, self.speed))
+        try:
+            self.model = with_triggered_gust(self.model, self.settings.params, now)
+        except ValueError as exc:
+            response.success, response.message = False, f"no gust triggered: {exc}"
+            return response
         response.success = True
         response.message = (
             f"one-cosine gust {gust.speed:g} m/s, {gust.length:g} m: front at the anchor at t = {now:.2f} s, "
-            f"passing in {gust.length / self.speed:.2f} s"
+            f"passing in {gust.length / self.model.convection_speed:.2f} s"
         )
         self.get_logger().info(response.message)
         return response

@@ -42,7 +42,7 @@ WHEEL_SHARE = Path(sys.prefix) / "share" / "geometry_msgs" / "msg"
 def run():
     """A short reference-gust run (gust onset at the hull at 1 s): telemetry of every step."""
     params = load_params(overrides={"gust.start": 1.0})
-    system = CoupledSystem.at_trim(params, kind="discrete")
+    system = CoupledSystem.at_trim(params, kind="gust")
     telemetry = [system.telemetry()]
     for _ in range(40):
         system.step()

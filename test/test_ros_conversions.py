@@ -27,7 +27,7 @@ from tether_sim_ros.qos import OUTPUT_QOS, to_bag_qos
 
 
 def test_filled_rclpy_messages_equal_the_offline_serialization(tmp_path):
-    system = CoupledSystem.at_trim(load_params(), kind="discrete")
+    system = CoupledSystem.at_trim(load_params(), kind="gust")
     system.step()
     tel = system.telemetry()
     messages = dict(telemetry_messages(tel, 1_234_567_890))

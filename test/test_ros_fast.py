@@ -109,7 +109,7 @@ def test_offline_bag_agrees_with_the_recorded_nodes(graph):
     x_hull, z_hull = trim.hull_state[:2]
     delay = x_hull / float(MeanWind.from_params(params.wind).speed_at(z_hull))
     offline_params = load_params(overrides={"gust.start": anchor_start + delay})
-    system = CoupledSystem.at_trim(offline_params, kind="discrete")
+    system = CoupledSystem.at_trim(offline_params, kind="gust")
 
     def telemetry():
         yield system.telemetry()

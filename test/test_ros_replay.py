@@ -21,7 +21,7 @@ from tether_sim.system import CoupledSystem
 
 def test_replay_plays_a_bag_with_its_timing_and_clock(tmp_path):
     params = load_params()
-    system = CoupledSystem.at_trim(params, kind="discrete")
+    system = CoupledSystem.at_trim(params, kind="gust")
 
     def telemetry():
         yield system.telemetry()

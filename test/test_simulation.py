@@ -14,7 +14,8 @@ import numpy as np
 import pytest
 
 from tether_sim.params import load_params
-from tether_sim.simulation import GroundClearanceError, Simulation, StreamedSimulation
+from tether_sim.simulation import GroundClearanceError, Simulation, StreamedSimulation, anchor_wind, with_triggered_gust
+from tether_sim.wind import MeanWind, one_cosine_profile
 
 PRESET = "config/kari_32m_note_trim.yaml"
 # A strong, long down-gust over the low-flying preset's tether: it reaches below the anchor about
@@ -23,7 +24,7 @@ DIP = {"gust.speed": -15.0, "gust.length": 400.0, "wind.speed": 12.5, "gust.star
 
 
 def _dip(policy: str) -> Simulation:
-    return Simulation(load_params(PRESET, overrides={**DIP, "sim.below_anchor": policy}), kind="discrete")
+    return Simulation(load_params(PRESET, overrides={**DIP, "sim.below_anchor": policy}), kind="gust")
 
 
 def test_below_anchor_fail_stops_every_front_end():
@@ -58,7 +59,7 @@ def test_below_anchor_warn_counts_and_carries_on():
 def test_solver_failure_holds_the_last_good_state():
     # one Newton iteration and no subdivision: the first step away from equilibrium cannot converge
     params = load_params(overrides={"sim.newton_max_iterations": 1, "sim.max_subdivisions": 0, "gust.start": 0.0})
-    simulation = Simulation(params, kind="discrete")
+    simulation = Simulation(params, kind="gust")
     while True:
         state, time = simulation.system.state_vector, simulation.time  # the last good state
         if simulation.advance() is None:
@@ -70,7 +71,7 @@ def test_solver_failure_holds_the_last_good_state():
 
 
 def test_a_non_finite_state_is_never_returned(monkeypatch):
-    simulation = Simulation(load_params(), kind="discrete")
+    simulation = Simulation(load_params(), kind="gust")
     assert simulation.advance() is not None
     before = simulation.system.state_vector, simulation.time
     real = simulation.system.telemetry
@@ -116,3 +117,39 @@ def test_streamed_record_stays_bounded():
     # kept: what the tether can still need (the hull's delay, 1.5 times over, plus 10 s) and no more
     needed = 1.5 * core.x_hull / core.convection_speed + 10.0
     assert len(core.wind) * dt <= needed + 50 * dt + 2 * dt
+
+
+def test_one_convection_speed_for_the_cli_the_simulator_and_the_gust_node():
+    # with a height profile the frozen field is carried at the mean wind at the trimmed hull: the
+    # command line's field (at the hull), the node's streamed record and gust_node's field (at the anchor)
+    params = load_params(overrides={"wind.profile": "power_law"})
+    simulation = Simulation(params, kind="gust")
+    hull_z = float(simulation.trim.hull_state[1])
+    expected = float(MeanWind.from_params(params.wind).speed_at(hull_z))
+    assert expected != pytest.approx(params.wind.speed, rel=1e-3)  # the profile matters here
+    assert simulation.wind.convection_speed == pytest.approx(expected, rel=1e-12)
+    assert StreamedSimulation(params).convection_speed == pytest.approx(expected, rel=1e-12)
+    assert anchor_wind(params, "gust").convection_speed == pytest.approx(expected, rel=1e-12)
+
+
+def test_anchor_wind_models_and_a_triggered_gust(tmp_path):
+    params = load_params()
+    steady = anchor_wind(params, "steady")
+    zero = np.zeros(1)
+    assert steady.velocity(zero, zero, 12.0)[0][0] == pytest.approx(params.wind.speed)
+    # a gust triggered at t0 adds the one-cosine profile at the anchor on top of the model, and only it
+    gusty = with_triggered_gust(steady, params, 10.0)
+    passage = params.gust.length / gusty.convection_speed
+    for t in (9.0, 10.0 + passage / 2, 10.0 + passage / 4, 11.0 + passage):
+        expected = float(one_cosine_profile(gusty.convection_speed * (t - 10.0), params.gust.speed, params.gust.length))
+        assert gusty.velocity(zero, zero, t)[1][0] == pytest.approx(expected, abs=1e-12)
+    assert steady.velocity(zero, zero, 10.0 + passage / 2)[1][0] == 0.0  # the model itself is unchanged
+    # a recorded wind from a CSV file, replayed from its first sample
+    csv = tmp_path / "wind.csv"
+    csv.write_text("t_s,wind_x_mps,wind_z_mps\n100,20,0\n101,21,1\n102,22,0\n")
+    recorded = anchor_wind(params, "file", str(csv))
+    assert recorded.velocity(zero, zero, 0.5)[0][0] == pytest.approx(20.5)
+    with pytest.raises(ValueError, match="no such file"):
+        anchor_wind(params, "file", str(tmp_path / "missing.csv"))
+    with pytest.raises(ValueError, match="model = 'hurricane'"):
+        anchor_wind(params, "hurricane")

@@ -77,9 +77,9 @@ def test_anchor_samples_reproduce_the_field_at_the_hull():
     command line builds (referenced at the hull, onset x_hull/U later), to the interpolation error."""
     params = load_params()
     x_hull, speed = 546.5, params.wind.speed
-    at_anchor = WindField.from_params(params, hull_x0=0.0, kind="discrete")
+    at_anchor = WindField.from_params(params, hull_x0=0.0, kind="gust")
     moved = with_overrides(params, {"gust.start": params.gust.start + x_hull / speed})
-    at_hull = WindField.from_params(moved, hull_x0=x_hull, kind="discrete")
+    at_hull = WindField.from_params(moved, hull_x0=x_hull, kind="gust")
     stream = StreamingWind(MeanWind.from_params(params.wind), reference_x=x_hull)
     for k in range(600):
         t = 0.1 * k

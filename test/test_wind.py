@@ -449,13 +449,13 @@ def test_mean_wind_uniform_and_power_law():
 def test_wind_field_from_params_kinds_and_tether_switch(params):
     x0 = 300.0
     nodes_x, nodes_z = np.linspace(0.0, x0, 11), np.linspace(0.0, 900.0, 11)
-    calm = wind.WindField.from_params(params, hull_x0=x0, kind="none")
+    calm = wind.WindField.from_params(params, hull_x0=x0, kind="steady")
     wx, wz = calm.velocity(nodes_x, nodes_z, 12.0)
     np.testing.assert_array_equal(wx, np.full(11, params.wind.speed))
     np.testing.assert_array_equal(wz, np.zeros(11))
     np.testing.assert_array_equal(calm.vertical_gust_at_reference([0.0, 10.0]), [0.0, 0.0])
 
-    gusty = wind.WindField.from_params(params, hull_x0=x0, kind="discrete")
+    gusty = wind.WindField.from_params(params, hull_x0=x0, kind="gust")
     mid = params.gust.start + 0.5 * params.gust.length / params.wind.speed
     # gust_w_mps at the hull reference point: U_de at mid-gust (round-off as above).
     assert float(gusty.vertical_gust_at_reference(mid)) == pytest.approx(params.gust.speed, rel=1e-13)
@@ -469,7 +469,7 @@ def test_wind_field_from_params_kinds_and_tether_switch(params):
     on = gusty.velocity_on_tether(nodes_x, nodes_z, mid)
     np.testing.assert_array_equal(on[1], gusty.velocity(nodes_x, nodes_z, mid)[1])
     assert on[1][-1] > 0.0
-    off_field = wind.WindField.from_params(with_overrides(params, {"wind.gusts_on_tether": False}), x0, "discrete")
+    off_field = wind.WindField.from_params(with_overrides(params, {"wind.gusts_on_tether": False}), x0, "gust")
     off = off_field.velocity_on_tether(nodes_x, nodes_z, mid)
     np.testing.assert_array_equal(off[0], np.full(11, params.wind.speed))
     np.testing.assert_array_equal(off[1], np.zeros(11))
@@ -496,7 +496,7 @@ def test_longitudinal_turbulence_adds_to_wx(params):
 
 def test_power_law_convects_at_the_hull_height(params):
     tree = with_overrides(params, {"wind.profile": "power_law"})
-    field = wind.WindField.from_params(tree, hull_x0=300.0, kind="discrete", hull_z0=900.0)
+    field = wind.WindField.from_params(tree, hull_x0=300.0, kind="gust", hull_z0=900.0)
     expected_speed = tree.wind.speed * (900.0 / tree.wind.profile_reference_height) ** tree.wind.profile_exponent
     assert field.gust.convection_speed == pytest.approx(expected_speed, rel=1e-15)
     wx, _ = field.velocity(0.0, 0.0, 0.0)
@@ -508,7 +508,7 @@ def test_no_nan_at_the_edges_of_the_accepted_range(params):
                                    "turbulence.duration": 300.0})
     x = np.array([-1e7, 0.0, 1e7])
     z = np.array([-1e7, 0.0, 1e7])
-    for kind in ("none", "discrete", "turbulence"):
+    for kind in ("steady", "gust", "turbulence"):
         field = wind.WindField.from_params(tree, hull_x0=300.0, kind=kind)
         for t in (-1e9, 0.0, 1e9):
             for values in (*field.velocity(x, z, t), *field.velocity_on_tether(x, z, t)):
@@ -552,7 +552,7 @@ def test_recorded_wind_is_convected_interpolated_and_held():
 # ---------------------------------------------------------------------------------------------
 
 
-def _field(kind="discrete"):
+def _field(kind="gust"):
     return wind.WindField.from_params(load_params(), hull_x0=300.0, kind=kind)
 
 
@@ -565,10 +565,10 @@ BAD_INPUTS = [
     (lambda: _field().velocity(0.0, 0.0, float("nan")), r"t = nan: expected a number in \[-1e\+09, 1e\+09\] s$"),
     (lambda: _field().velocity(np.zeros(3), np.zeros(2), 0.0), r"shapes \(3,\) and \(2,\)"),
     (lambda: _field().vertical_gust_at_reference([0.0, np.inf]), r"t = inf"),
-    (lambda: _field("gusty"), r"kind = 'gusty': expected one of 'none', 'discrete', 'turbulence'$"),
+    (lambda: _field("gusty"), r"kind = 'gusty': expected one of 'steady', 'gust', 'turbulence'$"),
     (lambda: wind.WindField.from_params(load_params(), hull_x0=np.nan), r"hull_x0 = nan"),
     (
-        lambda: wind.WindField.from_params(with_overrides(load_params(), {"wind.speed": 0.0}), 300.0, "discrete"),
+        lambda: wind.WindField.from_params(with_overrides(load_params(), {"wind.speed": 0.0}), 300.0, "gust"),
         r"discrete gust: convection speed U = 0\.0: expected a number in \[0\.001, 200\] m/s$",
     ),
     (

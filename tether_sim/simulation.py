@@ -30,9 +30,19 @@ from numpy.typing import NDArray
 from .hull import air_data, body_to_ground
 from .messages import ERROR, OK, WARN, DiagnosticStatus, NonFiniteError, check_telemetry
 from .params import Params
-from .system import RECORD_COLUMNS, CoupledSolverError, CoupledSystem, TrimState
+from .system import RECORD_COLUMNS, CoupledSolverError, CoupledSystem, TrimState, solve_trim
 from .telemetry import Telemetry
-from .wind import MeanWind, StreamingWind, WindModel, wind_at_times
+from .wind import (
+    WIND_MODELS,
+    MeanWind,
+    OneCosineGust,
+    RecordedWind,
+    StreamingWind,
+    WindField,
+    WindModel,
+    convection_speed,
+    wind_at_times,
+)
 
 Array = NDArray[np.float64]
 
@@ -141,10 +151,11 @@ class Simulation:
     """The aerostat on its tether, from trim, stepped at ``sim.dt`` (see the module docstring).
 
     ``wind``: any :class:`~tether_sim.wind.WindModel`; without one, the wind of ``params`` of the
-    given ``kind`` ('none', 'discrete', 'turbulence'), its reference at the trimmed hull.
+    given ``kind`` (:data:`~tether_sim.wind.WIND_MODELS`: 'steady', 'gust', 'turbulence'), its
+    reference at the trimmed hull.
     """
 
-    def __init__(self, params: Params, wind: WindModel | None = None, kind: str = "none") -> None:
+    def __init__(self, params: Params, wind: WindModel | None = None, kind: str = "steady") -> None:
         self.params = params
         self.system = CoupledSystem.at_trim(params, wind=wind, kind=kind)
         self.dt = params.sim.dt
@@ -325,6 +336,32 @@ class Simulation:
         return {name: np.ascontiguousarray(values.get(name, r.get(name)), dtype=float) for name in TIMESERIES_COLUMNS}
 
 
+ANCHOR_WIND_MODELS = (*WIND_MODELS, "file")
+"""What ``gust_node`` can publish: the parameter tree's wind models, or a recorded wind ('file')."""
+
+
+def anchor_wind(params: Params, model: str, file: str = "") -> WindField | RecordedWind:
+    """The wind an anemometer at the anchor measures: ``model`` of :data:`ANCHOR_WIND_MODELS`.
+
+    The parameter tree's models have their reference at the anchor (a gust's front passes it at
+    ``gust.start``) and are carried at :func:`tether_sim.wind.convection_speed` of the trimmed hull's
+    height, as the simulator carries what it receives; 'file' is :meth:`RecordedWind.from_file`.
+    Raises ValueError (a bad model or file) or :class:`~tether_sim.system.TrimError`.
+    """
+    if model not in ANCHOR_WIND_MODELS:
+        raise ValueError(f"model = {model!r}: expected one of " + ", ".join(repr(m) for m in ANCHOR_WIND_MODELS))
+    if model == "file":
+        return RecordedWind.from_file(file)
+    hull_z0 = None if params.wind.profile == "uniform" else float(solve_trim(params).hull_state[1])
+    return WindField.from_params(params, hull_x0=0.0, kind=model, hull_z0=hull_z0)
+
+
+def with_triggered_gust(wind: WindField | RecordedWind, params: Params, onset_time: float) -> WindField | RecordedWind:
+    """``wind`` and the one-cosine gust of ``params.gust`` with its front at the anchor at ``onset_time`` (s)."""
+    gust = params.gust
+    return wind.with_gust(OneCosineGust(gust.speed, gust.length, onset_time, 0.0, wind.convection_speed))
+
+
 class StreamedSimulation:
     """A :class:`Simulation` driven by the wind measured at the anchor, sample by sample (``/wind``).
 
@@ -346,7 +383,7 @@ class StreamedSimulation:
         self.params = params
         self.x_hull = float(self.simulation.system.X[0])
         self.mean = MeanWind.from_params(params.wind)
-        self.convection_speed = float(self.mean.speed_at(float(self.simulation.system.X[1])))
+        self.convection_speed = convection_speed(self.mean, float(self.simulation.system.X[1]))
         self.received = 0
         self.refused = 0
         self.last_refusal = ""
@@ -471,6 +508,7 @@ class StreamedSimulation:
 
 
 __all__ = [
+    "ANCHOR_WIND_MODELS",
     "PROGRESS_STEPS",
     "TIMESERIES_COLUMNS",
     "ColumnStatistics",
@@ -479,4 +517,6 @@ __all__ = [
     "RunStatistics",
     "Simulation",
     "StreamedSimulation",
+    "anchor_wind",
+    "with_triggered_gust",
 ]

@@ -103,7 +103,7 @@ def run_discrete(
     records include the lead-in. Otherwise it starts at t = 0. ``record_every``: keep every n-th
     level in the columns (the summary's figures are over every step).
     """
-    simulation = Simulation(params, kind="discrete")
+    simulation = Simulation(params, kind="gust")
     system = simulation.system
     wind = system.wind
     assert isinstance(wind, WindField) and wind.gust is not None

@@ -259,9 +259,9 @@ class CoupledSystem:
         self.reset()
 
     @classmethod
-    def at_trim(cls, params: Params, wind: WindModel | None = None, kind: str = "none") -> CoupledSystem:
+    def at_trim(cls, params: Params, wind: WindModel | None = None, kind: str = "steady") -> CoupledSystem:
         """Trim (:func:`solve_trim`), then build the system; without ``wind``, the wind of ``params``
-        of the given ``kind`` ('none', 'discrete', 'turbulence') with its reference at the trimmed hull.
+        of the given ``kind`` ('steady', 'gust', 'turbulence') with its reference at the trimmed hull.
         """
         trim_state = solve_trim(params)
         if wind is None:

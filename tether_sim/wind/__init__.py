@@ -31,7 +31,16 @@ spec (:meth:`tether_sim.params.ParameterSpec.check`), so its range is the table'
 
 from __future__ import annotations
 
-from .field import LONGITUDINAL_PHASE_STREAM, FrozenTurbulence, SteadyWind, WindField, WindKind, WindModel
+from .field import (
+    LONGITUDINAL_PHASE_STREAM,
+    WIND_MODELS,
+    FrozenTurbulence,
+    SteadyWind,
+    WindField,
+    WindKind,
+    WindModel,
+    convection_speed,
+)
 from .gusts import MeanWind, OneCosineGust, one_cosine_profile
 from .kernel import (
     WindKernel,
@@ -84,6 +93,7 @@ __all__ = [
     "MIN_CONVECTION_SPEED",
     "SAMPLES_PER_PERIOD_AT_F_MAX",
     "VON_KARMAN_CONSTANT",
+    "WIND_MODELS",
     "FrozenTurbulence",
     "MeanWind",
     "OneCosineGust",
@@ -97,6 +107,7 @@ __all__ = [
     "WindKind",
     "WindModel",
     "WindRecord",
+    "convection_speed",
     "harmonic_band",
     "kernel_of",
     "mean_speed_at",

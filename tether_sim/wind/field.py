@@ -15,6 +15,7 @@ Ground frame (``x`` downwind, ``z`` up, origin at the anchor), SI units (m, s, m
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from typing import Literal, Protocol
 
@@ -29,15 +30,33 @@ from .spectra import TurbulenceSeries, VonKarmanSpectrum, synthesize_veers
 
 __all__ = [
     "LONGITUDINAL_PHASE_STREAM",
+    "WIND_MODELS",
     "FrozenTurbulence",
     "SteadyWind",
     "WindField",
     "WindKind",
     "WindModel",
+    "convection_speed",
 ]
 
 FloatArray = NDArray[np.float64]
-WindKind = Literal["none", "discrete", "turbulence"]
+WindKind = Literal["steady", "gust", "turbulence"]
+WIND_MODELS: tuple[str, ...] = ("steady", "gust", "turbulence")
+"""The wind models of the parameter tree, by the names every front end uses (the CLI's studies, the
+simulation, ``gust_node``'s ``model``): the mean wind alone, the one-cosine gust of ``gust.*``, the
+von Karman turbulence of ``turbulence.*``. ``gust_node`` adds 'file', a recorded wind."""
+
+
+def convection_speed(mean: MeanWind, hull_z0: float | None) -> float:
+    """The speed (m/s) that carries a frozen gust, turbulence or streamed record downwind.
+
+    The one home of that choice: the mean wind at the trimmed hull's height ``hull_z0`` (m above the
+    anchor; ``wind.speed`` when not known), where the hull meets the field. With the uniform profile
+    it is ``wind.speed`` whatever the height.
+    """
+    if hull_z0 is None:
+        return float(mean.speed)
+    return float(mean.speed_at(limits.position("hull_z0", hull_z0)))
 
 LONGITUDINAL_PHASE_STREAM = 1
 """Spawn key of the along-wind phases: ``SeedSequence(seed, spawn_key=(1,))``, independent of the vertical ones."""
@@ -135,6 +154,8 @@ class WindField:
     gust: OneCosineGust | None = None
     turbulence: FrozenTurbulence | None = None
     gusts_on_tether: bool = True
+    triggered: tuple[OneCosineGust, ...] = ()  # gusts added while running (gust_node's ~/trigger_gust)
+    carried_at: float | None = None  # m/s, the convection speed (convection_speed()); None: the gust's or turbulence's
 
     def __post_init__(self) -> None:
         limits.position("reference_x", self.reference_x)
@@ -145,30 +166,36 @@ class WindField:
         cls,
         params: Params,
         hull_x0: float,
-        kind: WindKind = "none",
+        kind: WindKind = "steady",
         hull_z0: float | None = None,
     ) -> WindField:
         """The wind of the parameter tree for a hull trimmed at ``hull_x0`` (m downwind of the anchor).
 
-        ``kind``: 'none' (mean wind only), 'discrete' (the one-cosine gust of ``params.gust``, front at
+        ``kind``: 'steady' (mean wind only), 'gust' (the one-cosine gust of ``params.gust``, front at
         ``hull_x0`` at ``gust.start``) or 'turbulence' (``params.turbulence``, the hull's reference
         position sees the series itself). Gust and turbulence are carried at the mean wind at the hull's
         height ``hull_z0`` (m above the anchor) if given, else at ``wind.speed``; they equal each other
         for the uniform profile.
         """
-        limits.choice("kind", kind, ("none", "discrete", "turbulence"))
+        limits.choice("kind", kind, WIND_MODELS)
         x0 = limits.position("hull_x0", hull_x0)
         mean = MeanWind.from_params(params.wind)
-        if hull_z0 is None:
-            speed = mean.speed
-        else:
-            speed = float(mean.speed_at(limits.position("hull_z0", hull_z0)))
+        speed = convection_speed(mean, hull_z0)
         gust = turbulence = None  # both check the convection speed
-        if kind == "discrete":
+        if kind == "gust":
             gust = OneCosineGust.from_params(params.gust, speed, x0)
         elif kind == "turbulence":
             turbulence = FrozenTurbulence.from_params(params.turbulence, speed, x0)
-        return cls(mean, x0, gust, turbulence, params.wind.gusts_on_tether)
+        return cls(mean, x0, gust, turbulence, params.wind.gusts_on_tether, carried_at=speed)
+
+    @property
+    def convection_speed(self) -> float:
+        """The speed (m/s) that carries this field's gusts and turbulence downwind."""
+        return self.kernel().convection_speed
+
+    def with_gust(self, gust: OneCosineGust) -> WindField:
+        """This field and one more one-cosine gust (its front at ``gust.reference_x`` at ``gust.onset_time``)."""
+        return dataclasses.replace(self, triggered=(*self.triggered, gust))
 
     def mean_velocity(self, x: ArrayLike, z: ArrayLike) -> tuple[FloatArray, FloatArray]:
         """Mean wind (W_x, W_z) = (U(z), 0) (m/s) at points (x, z) (m)."""
@@ -183,11 +210,10 @@ class WindField:
         """This field as a :class:`WindKernel` (built once; the field is immutable)."""
         cached = self.__dict__.get("_kernel")
         if cached is None:
-            speed = self.gust.convection_speed if self.gust is not None else 1.0
-            cached = kernel_of(
-                self.mean, convection_speed=speed, gust=self.gust, turbulence=self.turbulence,
-                tether=0 if self.gusts_on_tether else 1,
-            )
+            gusts = ((self.gust,) if self.gust is not None else ()) + self.triggered
+            tether = 0 if self.gusts_on_tether else 1
+            cached = kernel_of(self.mean, convection_speed=self.carried_at, gusts=gusts, turbulence=self.turbulence,
+                               tether=tether)
             object.__setattr__(self, "_kernel", cached)
         return cached
 

@@ -138,4 +138,4 @@ class OneCosineGust:
         return self.convection_speed * (t - self.onset_time) - (x - self.reference_x)
 
     def _vertical(self, x: FloatArray, t: float | FloatArray) -> FloatArray:
-        return _disturbance_of(kernel_of(gust=self), x, t)[1]
+        return _disturbance_of(kernel_of(gusts=(self,)), x, t)[1]

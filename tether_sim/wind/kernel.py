@@ -14,6 +14,7 @@ Ground frame (``x`` downwind, ``z`` up, origin at the anchor), SI units: m, s, m
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
@@ -66,7 +67,7 @@ class WindKernel(NamedTuple):
     mean_on: int  # 1: the mean profile is part of W_x
     mean_offset: float  # m/s, subtracted from U(z) (a streamed record laid on the profile)
     convection_speed: float  # m/s, carries the gust, the turbulence and the record downwind
-    gust: NDArray[np.float64]  # [peak (m/s), length (m), onset time (s), reference x (m)] or empty
+    gust: NDArray[np.float64]  # [peak (m/s), length (m), onset time (s), reference x (m)] per gust, flat; or empty
     turbulence_reference_x: float  # m
     vertical: NDArray[np.float64]  # m/s, one period of samples + the first again, or empty
     vertical_spacing: float  # s
@@ -94,14 +95,19 @@ def kernel_of(
     mean: MeanWind | None = None,
     *,
     mean_offset: float = 0.0,
-    convection_speed: float = 1.0,
-    gust: OneCosineGust | None = None,
+    convection_speed: float | None = None,
+    gusts: Sequence[OneCosineGust] = (),
     turbulence: FrozenTurbulence | None = None,
     record: tuple[FloatArray, FloatArray, FloatArray, float] | None = None,
     tether: int = 0,
     tether_constant: tuple[float, float] = (0.0, 0.0),
 ) -> WindKernel:
-    """Assemble a :class:`WindKernel` from the pieces of a wind model (see the classes' ``kernel``)."""
+    """Assemble a :class:`WindKernel` from the pieces of a wind model (see the classes' ``kernel``).
+
+    ``convection_speed`` (m/s) carries gusts, turbulence and a record alike (one speed per field);
+    by default the turbulence's, else the first gust's.
+    """
+    speed = convection_speed
     vertical = longitudinal = _EMPTY
     v_spacing = v_period = l_spacing = l_period = 1.0
     turbulence_x = 0.0
@@ -109,14 +115,14 @@ def kernel_of(
         series = turbulence.vertical
         vertical, v_spacing, v_period = series._wrapped, series.sample_spacing, series.period
         turbulence_x = turbulence.reference_x
-        convection_speed = turbulence.convection_speed
+        speed = turbulence.convection_speed if speed is None else speed
         if turbulence.longitudinal is not None:
             along = turbulence.longitudinal
             longitudinal, l_spacing, l_period = along._wrapped, along.sample_spacing, along.period
     gust_array = _EMPTY
-    if gust is not None:
-        gust_array = np.array([gust.peak_speed, gust.length, gust.onset_time, gust.reference_x])
-        convection_speed = gust.convection_speed
+    if gusts:
+        gust_array = np.array([[g.peak_speed, g.length, g.onset_time, g.reference_x] for g in gusts]).ravel()
+        speed = gusts[0].convection_speed if speed is None else speed
     times = along_record = vertical_record = _EMPTY
     measured_x = 0.0
     if record is not None:
@@ -129,7 +135,7 @@ def kernel_of(
         minimum_height=1.0 if mean is None else float(mean.minimum_height),
         mean_on=0 if mean is None else 1,
         mean_offset=float(mean_offset),
-        convection_speed=float(convection_speed),
+        convection_speed=1.0 if speed is None else float(speed),
         gust=gust_array,
         turbulence_reference_x=float(turbulence_x),
         vertical=np.ascontiguousarray(vertical, dtype=float),
@@ -204,10 +210,7 @@ def winds_into(k: WindKernel, x: FloatArray, z: FloatArray, t: float, first_node
     """
     profile, speed, exponent = k.profile, k.speed, k.exponent
     reference_height, minimum_height = k.reference_height, k.minimum_height
-    has_gust = k.gust.size > 0
-    peak = length = onset = gust_x = 0.0
-    if has_gust:
-        peak, length, onset, gust_x = k.gust[0], k.gust[1], k.gust[2], k.gust[3]
+    gusts = k.gust.size // 4
     vertical, longitudinal = k.vertical, k.longitudinal
     has_record = k.record_time.size > 0
     convection = k.convection_speed
@@ -226,7 +229,8 @@ def winds_into(k: WindKernel, x: FloatArray, z: FloatArray, t: float, first_node
         # the frozen field: gust and turbulence at x, carried downwind at the convection speed
         along = 0.0
         wz = 0.0
-        if has_gust:
+        for g in range(gusts):
+            peak, length, onset, gust_x = k.gust[4 * g], k.gust[4 * g + 1], k.gust[4 * g + 2], k.gust[4 * g + 3]
             wz += one_cosine_at(convection * (t - onset) - (x[j] - gust_x), peak, length)
         if vertical.size > 0:
             retarded = t - (x[j] - k.turbulence_reference_x) / convection

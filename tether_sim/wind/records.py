@@ -15,11 +15,15 @@ neither derives from the other. Ground frame, SI units (s, m, m/s).
 
 from __future__ import annotations
 
+import copy
+import os
+from pathlib import Path
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import limits
-from .gusts import MeanWind
+from .gusts import MeanWind, OneCosineGust
 from .kernel import WindKernel, _pointwise, _record_points, kernel_of, sample_wind
 
 __all__ = ["RecordedWind", "StreamingWind", "WindRecord"]
@@ -149,6 +153,7 @@ class RecordedWind:
                 "expected strictly increasing times"
             )
         self.record = WindRecord.of(times, along, vertical)
+        self.triggered: tuple[OneCosineGust, ...] = ()  # gusts added on top (gust_node's ~/trigger_gust)
         self.measured_at_x = limits.position("measured_at_x", measured_at_x)
         span = times[-1] - times[0]
         self.mean_wind_x = float(np.trapezoid(along, times) / span)
@@ -173,11 +178,52 @@ class RecordedWind:
         """W_z (m/s) at the sample times."""
         return self.record.wind_z
 
+    @classmethod
+    def from_file(cls, path: str | os.PathLike[str]) -> RecordedWind:
+        """A record measured at the anchor, from a CSV (``t_s, wind_x_mps, wind_z_mps``, a header line)
+        or the ``/wind`` topic of an MCAP bag, starting at t = 0 (its first sample).
+
+        Raises ValueError naming the file and what is wrong with it.
+        """
+        source = Path(path)
+        if not source.is_file():
+            raise ValueError(f"file = {str(path)!r}: no such file")
+        if source.suffix == ".mcap":
+            from ..bag import BagError, decode, read_bag  # only the bag reader needs mcap
+
+            rows = []
+            try:
+                for m in read_bag(source, ["/wind"]):
+                    msg = decode(m.type, m.data)
+                    rows.append((msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec, msg.vector.x, msg.vector.z))
+            except BagError as exc:
+                raise ValueError(f"file = {str(path)!r}: {exc}") from None
+            table = np.array(rows, dtype=float).reshape(-1, 3)
+        else:
+            try:
+                table = np.loadtxt(source, delimiter=",", skiprows=1, ndmin=2)
+            except ValueError as exc:
+                columns = "t_s, wind_x_mps, wind_z_mps"
+                raise ValueError(f"file = {str(path)!r}: expected CSV columns {columns}: {exc}") from None
+        if table.shape[0] < 2 or table.shape[1] < 3:
+            raise ValueError(f"file = {str(path)!r}: needs at least two samples of t_s, wind_x_mps, wind_z_mps")
+        try:
+            return cls(table[:, 0] - table[0, 0], table[:, 1], table[:, 2], measured_at_x=0.0)
+        except ValueError as exc:
+            raise ValueError(f"file = {str(path)!r}: {exc}") from None
+
+    def with_gust(self, gust: OneCosineGust) -> RecordedWind:
+        """This record and a one-cosine gust on top (carried at the record's convection speed)."""
+        added = copy.copy(self)
+        added.triggered = (*self.triggered, gust)
+        return added
+
     def kernel(self) -> WindKernel:
         """This record as a :class:`WindKernel` (the record's arrays are shared, not copied)."""
         return kernel_of(
             None,
             convection_speed=self.convection_speed,
+            gusts=self.triggered,
             record=(self.time, self.wind_x, self.wind_z, self.measured_at_x),
             tether=0 if self.gusts_on_tether else 2,
             tether_constant=(self.mean_wind_x, self.mean_wind_z),
