@@ -33,8 +33,8 @@ setup(
             # the ROS 2 nodes (need rclpy and the message packages: requirements-ros.txt or a ROS install)
             "gust_node = gust_node.node:main",
             "aerostat_node = aerostat_node.node:main",
-            "recorder_node = tether_sim_ros.recorder:main",
-            "replay_node = tether_sim_ros.replay:main",
+            "recorder_node = recorder_node.node:main",
+            "replay_node = replay_node.node:main",
         ],
     },
 )

@@ -46,7 +46,7 @@ def test_heave_run_json(capsys: pytest.CaptureFixture[str]) -> None:
         (["cable", "--top", "300"], 2, "--top: expected 2 arguments"),
         (["cable", "--top", "300", "abc"], 2, "'abc' is not a number"),
         (["cable", "--top", "300", "-5"], 2, "the top must be above the anchor"),
-        (["cable", "--top", "300", "900", "--wind", "-3"], 2, "expected a wind speed in [0, 80] m/s"),
+        (["cable", "--top", "300", "900", "--wind", "-3"], 2, "wind.speed = -3.0: expected a number in [0, 80]"),
         (["cable", "--top", "300", "900", "--duration", "5"], 2, "--duration needs --heave"),
         (["cable", "--top", "300", "900", "--heave", "2", "10"], 2, "need --duration"),
         (["cable", "--top", "300", "900", "--heave", "2", "-1", "--duration", "5"], 2, "period"),

@@ -14,10 +14,10 @@ from rclpy.node import Node
 
 from aerostat_node.node import PARAMETERS as AEROSTAT_PARAMETERS
 from gust_node.node import PARAMETERS as GUST_PARAMETERS
+from recorder_node.node import PARAMETERS as RECORDER_PARAMETERS
+from replay_node.node import PARAMETERS as REPLAY_PARAMETERS
 from tether_sim.params import ParameterError, parameter_specs, range_text
 from tether_sim_ros.parameters import NodeParameter, ParameterSet
-from tether_sim_ros.recorder import PARAMETERS as RECORDER_PARAMETERS
-from tether_sim_ros.replay import PARAMETERS as REPLAY_PARAMETERS
 
 OWN = {
     "aerostat_node": AEROSTAT_PARAMETERS,

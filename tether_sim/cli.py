@@ -22,7 +22,7 @@ import numpy as np
 
 from .cable import CableSolverError
 from .parallel import DaskUnavailableError, SchedulerAddressError, SchedulerError, fraction_bar
-from .params import ParameterError, Params, flatten, load_params, parameter_specs, with_overrides
+from .params import ParameterError, Params, flatten, load_params, parameter_spec, parameter_specs, with_overrides
 from .scenarios import PrescribedMotion, Statistics, run_prescribed_motion, static_cable
 from .simulation import GroundClearanceError
 from .statics import StaticsError
@@ -279,8 +279,10 @@ def _cmd_cable(args: argparse.Namespace) -> dict[str, Any]:
     if Z <= 0.0:
         raise UsageError(f"--top Z = {Z:g}: the top must be above the anchor (Z > 0 m)")
     wind = params.wind.speed if args.wind is None else args.wind
-    if not 0.0 <= wind <= 80.0:
-        raise UsageError(f"--wind {wind:g}: expected a wind speed in [0, 80] m/s")
+    try:
+        wind = parameter_spec("wind.speed").check(wind)  # the table's range of a wind speed
+    except ParameterError as exc:
+        raise UsageError(f"--wind: {exc}") from None
     motion_args = args.heave or args.surge
     if motion_args is None and args.duration is not None:
         raise UsageError("--duration needs --heave AMP PERIOD or --surge AMP PERIOD")

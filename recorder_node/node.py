@@ -28,11 +28,10 @@ from rclpy.task import Future
 from tether_sim.bag import BagError, BagWriter
 from tether_sim.interfaces import InterfaceNotFoundError, definition
 from tether_sim.messages import TOPICS
-
-from .conversions import message_class
-from .parameters import NodeParameter, ParameterSet, StartupParameterError
-from .qos import OUTPUT_QOS, request_qos, to_bag_qos
-from .runner import run_node
+from tether_sim_ros.conversions import message_class
+from tether_sim_ros.parameters import NodeParameter, ParameterSet, StartupParameterError
+from tether_sim_ros.qos import OUTPUT_QOS, request_qos, to_bag_qos
+from tether_sim_ros.runner import run_node
 
 NAME = "recorder_node"
 IGNORED = ("/rosout", "/parameter_events")

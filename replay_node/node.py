@@ -26,11 +26,10 @@ from rosgraph_msgs.msg import Clock
 
 from tether_sim.bag import BagError, BagMessage, bag_summary, read_bag
 from tether_sim.messages import clock_message
-
-from .conversions import fill, message_class
-from .parameters import NodeParameter, ParameterSet, StartupParameterError
-from .qos import OUTPUT_QOS, from_bag_qos
-from .runner import run_node
+from tether_sim_ros.conversions import fill, message_class
+from tether_sim_ros.parameters import NodeParameter, ParameterSet, StartupParameterError
+from tether_sim_ros.qos import OUTPUT_QOS, from_bag_qos
+from tether_sim_ros.runner import run_node
 
 NAME = "replay_node"
 
