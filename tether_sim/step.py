@@ -214,11 +214,12 @@ def implicit_step(with_hull: bool, Y_old: Array, X_old: Array, t_old: float, t_n
     call converged to (same state, bit for bit, same time, and ``reuse_old_level``: the same wind),
     the node terms and hull rates that call evaluated there are reused instead of recomputed.
 
-    Newton builds the Jacobian at the predictor and takes a full step with the backtracking line
-    search; later iterations reuse its LU factors while they contract the residual by
-    :data:`CHORD_CONTRACTION` or better (chord steps), otherwise the Jacobian is rebuilt at the current
-    iterate. Convergence is tested the same way either way: the last update and the residual at the
-    returned state both below ``tolerance`` (scaled).
+    Newton builds the Jacobian at the predictor and takes a step with the backtracking line search.
+    If that step was taken in full, the second iteration first tries the same LU factors (a chord
+    step), kept if it cuts the residual by :data:`CHORD_CONTRACTION` or better; otherwise, and in every
+    later iteration, the Jacobian is rebuilt at the current iterate (full Newton, exactly as without
+    chord steps: ``max_iterations`` counts full steps only). Convergence is tested the same way either
+    way: the last update and the residual at the returned state both below ``tolerance`` (scaled).
     """
     (z, trial, R, R_trial, update, residual_weights, update_weights, ab, pivots, terms, nodes, old_rows, scratch,
      f_old, f_new, hull_inputs, _, _, _, _, _, point, reach, cached_level, cached, cached_terms, cached_rates) = work
@@ -265,20 +266,23 @@ def implicit_step(with_hull: bool, Y_old: Array, X_old: Array, t_old: float, t_n
     if not _factor(with_hull, z, Y_old, X_old, t_new, dt, velocity, c, atmosphere, h, wind, theta, kl, ku, work):
         return False, 0, scaled_max(R, residual_weights)[1]
     fresh = True  # the factors are those of the Jacobian at the current iterate
+    chord = False  # may the next iteration be a chord step (only once, right after a full first step)?
     r_max, worst = scaled_max(R, residual_weights)
-    iterations = 0
-    while iterations < max_iterations:
+    iterations = 0  # linear solves taken (reported)
+    newton_steps = 0  # full Newton steps (the budget, as without chord steps)
+    while newton_steps < max_iterations:
         if not np.isfinite(r_max):
             break
         for i in range(z.size):
             update[i] = -R[i]
         banded_lu_solve(ab, kl, ku, pivots, reach, update)
-        iterations += 1
         norm = _squared_norm(R, residual_weights)
         u_max, _ = scaled_max(update, update_weights)
         if not fresh:
-            # chord step: take it in full if it contracts well enough, else rebuild the Jacobian here
-            if np.isfinite(u_max):
+            # chord step: take it in full if it contracts well enough, else rebuild the Jacobian here and go
+            # on exactly as full Newton would have
+            if chord and np.isfinite(u_max):
+                chord = False
                 for i in range(z.size):
                     trial[i] = z[i] + update[i]
                 _evaluate(with_hull, trial, Y_old, X_old, t_new, dt, velocity, c, atmosphere, h, wind, theta,
@@ -288,6 +292,8 @@ def implicit_step(with_hull: bool, Y_old: Array, X_old: Array, t_old: float, t_n
                     t_max <= tolerance
                     or _squared_norm(R_trial, residual_weights) <= CHORD_CONTRACTION * CHORD_CONTRACTION * norm
                 ):
+                    iterations += 1  # an accepted chord step is reported; a refused one is not, and neither counts
+                    # against the budget of full steps
                     z[:] = trial
                     R[:] = R_trial
                     r_max, worst = t_max, t_worst
@@ -300,6 +306,8 @@ def implicit_step(with_hull: bool, Y_old: Array, X_old: Array, t_old: float, t_n
                 break
             fresh = True
             continue
+        iterations += 1
+        newton_steps += 1
         if not np.isfinite(u_max):
             break
         # full Newton step with a backtracking line search
@@ -320,6 +328,7 @@ def implicit_step(with_hull: bool, Y_old: Array, X_old: Array, t_old: float, t_n
         R[:] = R_trial
         r_max, worst = t_max, t_worst
         fresh = False  # the factors now belong to the previous iterate
+        chord = newton_steps == 1 and step == 1.0  # a chord step may follow a full first step only
         if step == 1.0 and u_max <= tolerance and r_max <= tolerance:
             _keep_level(z, t_new, terms, f_new, cached_level, cached, cached_terms, cached_rates)
             return True, iterations, worst
