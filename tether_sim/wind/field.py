@@ -25,7 +25,7 @@ from numpy.typing import ArrayLike, NDArray
 from ..params import Params, TurbulenceParams
 from . import limits
 from .gusts import MeanWind, OneCosineGust
-from .kernel import WindKernel, _disturbance_of, kernel_of, sample_wind
+from .kernel import SampledWind, WindKernel, _disturbance_of, kernel_of, sample_wind
 from .spectra import TurbulenceSeries, VonKarmanSpectrum, synthesize_veers
 
 __all__ = [
@@ -141,7 +141,7 @@ class FrozenTurbulence:
 
 
 @dataclass(frozen=True, eq=False)
-class WindField:
+class WindField(SampledWind):
     """Mean wind + optional one-cosine gust + optional frozen turbulence (m/s, ground frame).
 
     ``reference_x`` (m) is the hull's trimmed position, where the gust signal for output
@@ -219,16 +219,6 @@ class WindField:
 
     def _disturbance(self, x: FloatArray, t: float | FloatArray) -> tuple[FloatArray, FloatArray]:
         return _disturbance_of(self.kernel(), x, t)
-
-    def velocity(self, x: ArrayLike, z: ArrayLike, t: float) -> tuple[FloatArray, FloatArray]:
-        """Total wind (W_x, W_z) (m/s, ground frame) at points (x, z) (m, broadcastable shapes) at time ``t`` (s)."""
-        x_array, z_array = limits.points(x, z)
-        return sample_wind(self.kernel(), x_array, z_array, limits.time(t), on_tether=False)
-
-    def velocity_on_tether(self, x: ArrayLike, z: ArrayLike, t: float) -> tuple[FloatArray, FloatArray]:
-        """Wind (m/s) at tether nodes (x, z) (m) at ``t`` (s): :meth:`velocity` if ``gusts_on_tether``, else mean."""
-        x_array, z_array = limits.points(x, z)
-        return sample_wind(self.kernel(), x_array, z_array, limits.time(t), on_tether=True)
 
     def vertical_gust_at_reference(self, t: ArrayLike) -> FloatArray:
         """Vertical gust + turbulence (m/s, + up) at the hull's reference position, at times ``t`` (s, any shape).

@@ -27,6 +27,7 @@ if TYPE_CHECKING:
     from .gusts import MeanWind, OneCosineGust
 
 __all__ = [
+    "SampledWind",
     "WindKernel",
     "kernel_of",
     "mean_speed_at",
@@ -331,3 +332,28 @@ def _pointwise(loop, points: ArrayLike, *constants) -> FloatArray:  # type: igno
     loop(*constants, flat, out)
     return out.reshape(values.shape)
 
+
+class SampledWind:
+    """What every wind model does with its :meth:`kernel`: the wind at points, for the hull or the tether.
+
+    A model defines ``kernel()``; this gives it :meth:`velocity` (what the hull sees) and
+    :meth:`velocity_on_tether` (what the tether nodes see: the same, or the mean wind if the model's
+    gusts are kept off the tether), both checking their inputs once, here.
+    """
+
+    def kernel(self) -> WindKernel:  # pragma: no cover - every model defines it
+        raise NotImplementedError
+
+    def velocity(self, x: ArrayLike, z: ArrayLike, t: float) -> tuple[FloatArray, FloatArray]:
+        """The wind (W_x, W_z) (m/s, ground frame) at points (x, z) (m, broadcastable) at time ``t`` (s)."""
+        from . import limits
+
+        x_array, z_array = limits.points(x, z)
+        return sample_wind(self.kernel(), x_array, z_array, limits.time(t), on_tether=False)
+
+    def velocity_on_tether(self, x: ArrayLike, z: ArrayLike, t: float) -> tuple[FloatArray, FloatArray]:
+        """The wind (m/s) the tether nodes at (x, z) (m) see at ``t`` (s) (the model's ``tether`` rule)."""
+        from . import limits
+
+        x_array, z_array = limits.points(x, z)
+        return sample_wind(self.kernel(), x_array, z_array, limits.time(t), on_tether=True)

@@ -24,7 +24,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from . import limits
 from .gusts import MeanWind, OneCosineGust
-from .kernel import WindKernel, _pointwise, _record_points, kernel_of, sample_wind
+from .kernel import SampledWind, WindKernel, _pointwise, _record_points, kernel_of
 
 __all__ = ["RecordedWind", "StreamingWind", "WindRecord"]
 
@@ -114,7 +114,7 @@ def _reference_x(reference_x: float | None, measured_at_x: float) -> float:
     return measured_at_x if reference_x is None else limits.position("reference_x", reference_x)
 
 
-class RecordedWind:
+class RecordedWind(SampledWind):
     """A measured wind record, frozen and carried downwind: ``W(x, t) = record(t - (x - measured_at_x) / U)``.
 
     ``time`` (s, strictly increasing), ``wind_x``, ``wind_z`` (m/s, ground frame) measured at
@@ -229,22 +229,12 @@ class RecordedWind:
             tether_constant=(self.mean_wind_x, self.mean_wind_z),
         )
 
-    def velocity(self, x: ArrayLike, z: ArrayLike, t: float) -> tuple[FloatArray, FloatArray]:
-        """Wind (W_x, W_z) (m/s) at points (x, z) (m) at time ``t`` (s): the record at t - (x - x_m)/U."""
-        x_array, z_array = limits.points(x, z)
-        return sample_wind(self.kernel(), x_array, z_array, limits.time(t), on_tether=False)
-
-    def velocity_on_tether(self, x: ArrayLike, z: ArrayLike, t: float) -> tuple[FloatArray, FloatArray]:
-        """Wind at tether nodes: :meth:`velocity` if ``gusts_on_tether``, else the record's time-mean."""
-        x_array, z_array = limits.points(x, z)
-        return sample_wind(self.kernel(), x_array, z_array, limits.time(t), on_tether=True)
-
     def vertical_gust_at_reference(self, t: ArrayLike) -> FloatArray:
         """W_z minus its record mean (m/s, + up) at ``reference_x``, at times ``t`` (s, any shape)."""
         return _record_gust(self, t)
 
 
-class StreamingWind:
+class StreamingWind(SampledWind):
     """A wind record that grows as samples arrive, convected as :class:`RecordedWind`'s: the aerostat node's ``/wind``.
 
     The record is measured at ``(measured_at_x, measured_at_z)`` (m; the anemometer at the anchor:
@@ -342,16 +332,6 @@ class StreamingWind:
             record=(self.time, self.wind_x, self.wind_z, self.measured_at_x),
             tether=0 if self.gusts_on_tether else 1,
         )
-
-    def velocity(self, x: ArrayLike, z: ArrayLike, t: float) -> tuple[FloatArray, FloatArray]:
-        """Wind (W_x, W_z) (m/s) at points (x, z) (m) at time ``t`` (s): record(t - (x - x_m)/U) on the profile."""
-        x_array, z_array = limits.points(x, z)
-        return sample_wind(self.kernel(), x_array, z_array, limits.time(t), on_tether=False)
-
-    def velocity_on_tether(self, x: ArrayLike, z: ArrayLike, t: float) -> tuple[FloatArray, FloatArray]:
-        """Wind at tether nodes: :meth:`velocity` if ``gusts_on_tether``, else the mean profile ``(U(z), 0)``."""
-        x_array, z_array = limits.points(x, z)
-        return sample_wind(self.kernel(), x_array, z_array, limits.time(t), on_tether=True)
 
     def vertical_gust_at_reference(self, t: ArrayLike) -> FloatArray:
         """W_z (m/s, + up) of the record at ``reference_x`` at times ``t`` (s, any shape); 0 before the first sample."""
