@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import math
 import sys
+import threading
 import time
 from collections.abc import Sequence
 from typing import Any
@@ -27,6 +28,7 @@ from typing import Any
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseStamped, TwistStamped, Vector3Stamped, WrenchStamped
 from nav_msgs.msg import Odometry, Path
+from rclpy.event_handler import PublisherEventCallbacks
 from rclpy.node import Node
 from rclpy.task import Future
 from rosgraph_msgs.msg import Clock
@@ -98,16 +100,24 @@ class AerostatNode(Node):
         self.done = Future()
         self._physics_changed = False
         self._build(self.settings.params)
-        self._outputs = {name: self.create_publisher(cls, name, OUTPUT_QOS) for name, cls in _OUTPUTS.items()}
-        self._diagnostics = self.create_publisher(DiagnosticArray, "diagnostics", OUTPUT_QOS)
-        self._clock_publisher = self.create_publisher(Clock, "clock", OUTPUT_QOS) if self.fast else None
+        # No QoS-event handlers on the publishers: each would be one more entity the executor polls at
+        # every wake-up (50 a second at sim.dt 0.02); the outputs' QoS is fixed and documented instead.
+        quiet = PublisherEventCallbacks(use_default_callbacks=False)
+        self._outputs = {name: self.create_publisher(cls, name, OUTPUT_QOS, event_callbacks=quiet)
+                         for name, cls in _OUTPUTS.items()}
+        self._diagnostics = self.create_publisher(DiagnosticArray, "diagnostics", OUTPUT_QOS, event_callbacks=quiet)
+        self._clock_publisher = (self.create_publisher(Clock, "clock", OUTPUT_QOS, event_callbacks=quiet)
+                                 if self.fast else None)
         self.create_subscription(Vector3Stamped, "wind", self._on_wind, OUTPUT_QOS)
         self.create_service(Trigger, "~/reset", self._on_reset)
         self._started = False
         self._reported_failure = ""
         self._announced, self._announced_at = 0.0, math.inf
         self._load_error = False
-        self._tick = self.create_timer(self.dt, self._on_tick)
+        self._lock = threading.RLock()  # the core, between the executor's callbacks and the real-time thread
+        self._halt, self._wake = threading.Event(), threading.Event()
+        self._stepper: threading.Thread | None = None
+        self._tick = self.create_timer(self.dt, self._on_tick)  # fast mode; real time: until the start
         trim = self.core.simulation.trim
         self.get_logger().info(
             f"{self.settings['mode']} mode, step {self.dt:g} s, trimmed at x = {self.core.x_hull:.1f} m, "
@@ -134,8 +144,9 @@ class AerostatNode(Node):
         self.diagnostics_every = every(self.settings["diagnostics_rate"])
 
     def _on_parameters(self, changes: dict[str, Any]) -> None:
-        self._set_rates()
-        self.pacer.max_catchup = self.settings["max_catchup_steps"]
+        with self._lock:
+            self._set_rates()
+            self.pacer.max_catchup = self.settings["max_catchup_steps"]
         restart = [name for name in changes if name.startswith(_RESTART_KEYS) and name != "tether.breaking_load"]
         if restart:
             self._physics_changed = True
@@ -159,15 +170,37 @@ class AerostatNode(Node):
                                           throttle_duration_sec=5.0)
                 self._announce(self._announced)  # the one message that can differ between two runs
             return
-        for _ in range(self.pacer.due()):
-            started = time.monotonic()
-            telemetry = self.core.advance()
-            if telemetry is None or not self._publish(telemetry, self.core.simulation.steps):
-                break
-            self.pacer.record(time.monotonic() - started)
-            if self._finished():
-                break
-        self._report_failure()
+
+    def _run_realtime(self) -> None:
+        """Real time, in its own thread: take the steps as they fall due and sleep until the next one.
+
+        The executor is then woken only by what arrives (/wind, services, parameters), not 1/dt times a
+        second: at 50 Hz its wake-ups alone would cost several per cent of a core. Every access to the
+        core holds ``_lock`` (the /wind callback and ~/reset run on the executor's thread).
+        """
+        while not self._halt.is_set() and self.context.ok():
+            with self._lock:
+                running = self._started and not self._stopped()
+                pause = 0.5
+                if running:
+                    for _ in range(self.pacer.due()):
+                        started = time.monotonic()
+                        telemetry = self.core.advance()
+                        if telemetry is None or not self._publish(telemetry, self.core.simulation.steps):
+                            break
+                        self.pacer.record(time.monotonic() - started)
+                    self._report_failure()
+                    pause = (self.pacer.t0 or 0.0) + (self.pacer.steps + 1) * self.dt - time.monotonic()
+            # between steps (or, held or before a start, until woken): never a fixed poll of the executor
+            self._wake.wait(timeout=min(max(pause, 0.0), 0.5))
+            self._wake.clear()
+
+    def close(self) -> None:
+        """Stop the real-time thread (the runner calls this before the node is destroyed)."""
+        self._halt.set()
+        self._wake.set()
+        if self._stepper is not None:
+            self._stepper.join(timeout=2.0)
 
     def _start(self) -> None:
         self._started = True
@@ -176,12 +209,17 @@ class AerostatNode(Node):
             self._announce(0.0)
             self._pump()
             return
-        origin = time.time_ns()
-        self.core.shift_origin((origin - self.origin_ns) * 1e-9)
-        self.origin_ns = origin
-        self._tick.reset()  # ticks at step times from now on
-        self.pacer.start()
-        self._publish(self.core.simulation.telemetry(), 0)
+        with self._lock:
+            origin = time.time_ns()
+            self.core.shift_origin((origin - self.origin_ns) * 1e-9)
+            self.origin_ns = origin
+            self._tick.cancel()  # the stepping thread takes over
+            self.pacer.start()
+            self._publish(self.core.simulation.telemetry(), 0)
+        if self._stepper is None:
+            self._stepper = threading.Thread(target=self._run_realtime, name="aerostat_node realtime", daemon=True)
+            self._stepper.start()
+        self._wake.set()
 
     def _announce(self, t: float) -> None:
         assert self._clock_publisher is not None
@@ -240,6 +278,10 @@ class AerostatNode(Node):
 
     # -- inputs --------------------------------------------------------------------------------
     def _on_wind(self, msg: Vector3Stamped) -> None:
+        with self._lock:
+            self._take_wind(msg)
+
+    def _take_wind(self, msg: Vector3Stamped) -> None:
         t = (msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec - self.origin_ns) * 1e-9
         try:
             wind_x, wind_z = check_wind(msg.header.frame_id, msg.vector.x, msg.vector.y, msg.vector.z,
@@ -253,6 +295,13 @@ class AerostatNode(Node):
 
     def _on_reset(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
         del request
+        with self._lock:
+            response = self._reset(response)
+        if not self.fast:
+            self._tick.reset()  # wait for the subscribers and start again
+        return response
+
+    def _reset(self, response: Trigger.Response) -> Trigger.Response:
         try:
             if self._physics_changed:
                 self._build(self.settings.params)
