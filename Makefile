@@ -10,7 +10,7 @@ STAMP  := $(VENV)/.installed-core
 ROS_STAMP := $(VENV)/.installed-ros
 BENCH_STAMP := $(VENV)/.installed-bench
 
-.PHONY: run test bench bench-moordyn clean
+.PHONY: run test bench bench-moordyn bench-product clean
 
 $(STAMP): requirements.txt requirements-dev.txt setup.py
 	$(PYTHON) -m venv $(VENV)
@@ -45,6 +45,12 @@ bench: $(STAMP)
 # about 4 minutes on a busy machine; records bench/results_moordyn.json. Quick check: $(PY) bench/bench_moordyn.py --duration 60
 bench-moordyn: $(BENCH_STAMP)
 	$(PY) bench/bench_moordyn.py --out bench/results_moordyn.json
+
+# Whole-product figures as processes (command line, node suite, start-up, memory over 24 simulated
+# hours, the test suite), one at a time; records bench/results_product.json. About 45 minutes;
+# one figure: $(PY) bench/bench_product.py --only NAME (--list names them).
+bench-product: $(ROS_STAMP)
+	$(PY) bench/bench_product.py
 
 clean:
 	rm -rf $(VENV) build *.egg-info
