@@ -241,6 +241,9 @@ def tether_sim(*args: str) -> list[str]:
     return [str(BIN / "tether-sim"), *args]
 
 
+WARNING = re.compile(r"/[\w/.-]+\.py:\d+: \w*Warning: [^\r\n]*")
+
+
 def cli_figure(*args: str, timeout: float = 1800.0) -> dict[str, Any]:
     with tempfile.TemporaryDirectory(prefix="bench_product_") as tmp:
         result = run_process(tether_sim(*[tmp if a == "{out}" else a for a in args]), timeout=timeout)
@@ -253,9 +256,10 @@ def cli_figure(*args: str, timeout: float = 1800.0) -> dict[str, Any]:
     if result["exit_status"] != 0:
         result["output_tail"] = tail(output)
     else:
-        warnings = [line for line in output.splitlines() if "warn" in line.lower()]
+        warnings = WARNING.findall(output)
         if warnings:
-            result["warnings"] = warnings[:10]
+            result["warning_count"] = len(warnings)
+            result["warnings_first"] = warnings[:5]
     return result
 
 
