@@ -754,8 +754,11 @@ def fig_suite_long(args: argparse.Namespace) -> dict[str, Any]:
             continue
         known = [x for x in s if x[1] >= 0]
         at_1h = rss_at_sim(s, 3600.0)
-        end = round(known[-1][2] / 1024, 1) if known else None
-        end_t = known[-1][1] if known else None
+        # the end: the first sample at the last simulated time (later ones are the shutdown, when the
+        # last /diagnostics still says the same time while the processes free their memory and exit)
+        last = next((x for x in known if x[1] >= max(y[1] for y in known)), None) if known else None
+        end = round(last[2] / 1024, 1) if last else None
+        end_t = last[1] if last else None
         entry: dict[str, Any] = {
             "rss_MB_at_1h": at_1h,
             "rss_MB_at_end": end,
