@@ -47,7 +47,8 @@ bench-moordyn: $(BENCH_STAMP)
 	$(PY) bench/bench_moordyn.py --out bench/results_moordyn.json
 
 # Whole-product figures as processes (command line, node suite, start-up, memory over 24 simulated
-# hours, the test suite), one at a time; records bench/results_product.json. About 45 minutes;
+# hours, the test suite), one at a time; records bench/results_product.json. About 50 minutes (the
+# 24 h node-suite run alone takes 35-40);
 # one figure: $(PY) bench/bench_product.py --only NAME (--list names them).
 bench-product: $(ROS_STAMP)
 	$(PY) bench/bench_product.py

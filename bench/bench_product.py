@@ -6,7 +6,7 @@ time, CPU time (``os.wait4`` rusage or ``/proc/PID/stat``), peak/sampled residen
 load average before and after, in ``bench/results_product.json`` (figures already there and not
 re-run are kept, so ``--only`` updates one figure at a time). The figures run one at a time.
 
-    make bench-product                                   # everything (about 45 minutes)
+    make bench-product                                   # everything (about 50 minutes)
     .venv/bin/python bench/bench_product.py --only turbulence_1h spectral_table3
     .venv/bin/python bench/bench_product.py --list
 
