@@ -21,7 +21,6 @@ from typing import Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy import fft, integrate
 
 from . import limits
 from .kernel import _periodic_points, _pointwise
@@ -270,6 +269,8 @@ def synthesize_veers(
 
     # N samples of one period, h = T/N <= 1/(64 f_max); N > 2 k_max keeps every harmonic below Nyquist.
     minimum_count = max(math.ceil(SAMPLES_PER_PERIOD_AT_F_MAX * frequency_max * period), 2 * last + 2)
+    from scipy import fft  # here, not at import: a run without turbulence never needs it (start-up time)
+
     count = fft.next_fast_len(minimum_count, real=True)
     # irfft(X)[n] = (1/N) (X_0 + 2 Re sum_{0<k<N/2} X_k e^{2 pi i k n / N}), so X_k = (N/2) A_k e^{i psi_k}
     # gives sum_k A_k cos(2 pi k n / N + psi_k) = w(n h) with h = T / N: the sum of cosines at the samples.
@@ -302,6 +303,8 @@ def _integrate_spectrum(spectrum: VonKarmanSpectrum, speed: float, lower: float,
     def integrand(log_omega: float) -> float:
         omega = math.exp(log_omega)
         return float(spectrum._temporal(omega, speed)) * omega
+
+    from scipy import integrate  # here, not at import (start-up time)
 
     value, _ = integrate.quad(integrand, math.log(lower), math.log(upper), epsabs=0.0, epsrel=1e-11, limit=200)
     return float(value)
