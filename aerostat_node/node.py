@@ -53,7 +53,7 @@ from tether_sim_ros.conversions import fill
 from tether_sim_ros.parameters import NodeParameter, ParameterSet
 from tether_sim_ros.qos import OUTPUT_QOS
 from tether_sim_ros.runner import StartupError, run_node
-from tether_sim_ros.timing import RealTimePacer
+from tether_sim_ros.timing import RealTimeLoop, RealTimePacer
 
 NAME = "aerostat_node"
 
@@ -115,8 +115,8 @@ class AerostatNode(Node):
         self._announced, self._announced_at = 0.0, math.inf
         self._load_error = False
         self._lock = threading.RLock()  # the core, between the executor's callbacks and the real-time thread
-        self._halt, self._wake = threading.Event(), threading.Event()
-        self._stepper: threading.Thread | None = None
+        self._realtime = RealTimeLoop(lambda: self.pacer, self._lock, lambda: self._started and not self._stopped(),
+                                      self._take_step, self._report_failure, self.context.ok)
         self._tick = self.create_timer(self.dt, self._on_tick)  # fast mode; real time: until the start
         trim = self.core.simulation.trim
         self.get_logger().info(
@@ -171,36 +171,13 @@ class AerostatNode(Node):
                 self._announce(self._announced)  # the one message that can differ between two runs
             return
 
-    def _run_realtime(self) -> None:
-        """Real time, in its own thread: take the steps as they fall due and sleep until the next one.
-
-        The executor is then woken only by what arrives (/wind, services, parameters), not 1/dt times a
-        second: at 50 Hz its wake-ups alone would cost several per cent of a core. Every access to the
-        core holds ``_lock`` (the /wind callback and ~/reset run on the executor's thread).
-        """
-        while not self._halt.is_set() and self.context.ok():
-            with self._lock:
-                running = self._started and not self._stopped()
-                pause = 0.5
-                if running:
-                    for _ in range(self.pacer.due()):
-                        started = time.monotonic()
-                        telemetry = self.core.advance()
-                        if telemetry is None or not self._publish(telemetry, self.core.simulation.steps):
-                            break
-                        self.pacer.record(time.monotonic() - started)
-                    self._report_failure()
-                    pause = (self.pacer.t0 or 0.0) + (self.pacer.steps + 1) * self.dt - time.monotonic()
-            # between steps (or, held or before a start, until woken): never a fixed poll of the executor
-            self._wake.wait(timeout=min(max(pause, 0.0), 0.5))
-            self._wake.clear()
+    def _take_step(self) -> bool:
+        telemetry = self.core.advance()
+        return telemetry is not None and self._publish(telemetry, self.core.simulation.steps)
 
     def close(self) -> None:
         """Stop the real-time thread (the runner calls this before the node is destroyed)."""
-        self._halt.set()
-        self._wake.set()
-        if self._stepper is not None:
-            self._stepper.join(timeout=2.0)
+        self._realtime.stop()
 
     def _start(self) -> None:
         self._started = True
@@ -216,10 +193,7 @@ class AerostatNode(Node):
             self._tick.cancel()  # the stepping thread takes over
             self.pacer.start()
             self._publish(self.core.simulation.telemetry(), 0)
-        if self._stepper is None:
-            self._stepper = threading.Thread(target=self._run_realtime, name="aerostat_node realtime", daemon=True)
-            self._stepper.start()
-        self._wake.set()
+        self._realtime.start()  # real-time steps in their own thread, from now on
 
     def _announce(self, t: float) -> None:
         assert self._clock_publisher is not None

@@ -10,10 +10,12 @@ through a backlog, so its outputs stay close to the wall clock. No ROS import.
 from __future__ import annotations
 
 import math
+import threading
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 
-__all__ = ["RealTimePacer"]
+__all__ = ["RealTimeLoop", "RealTimePacer"]
 
 
 @dataclass
@@ -80,3 +82,55 @@ class RealTimePacer:
             "slips": str(self.slips),
             "slipped_s": f"{self.slipped_s:.2f}",
         }
+
+
+class RealTimeLoop:
+    """A thread that takes the steps of a :class:`RealTimePacer` as they fall due, sleeping in between.
+
+    ``take_step()`` takes one step and returns False to stop taking the steps due now; ``running()``
+    says whether to step at all (started, not failed or finished); ``after()`` runs after each batch.
+    All three run with ``lock`` held, the lock the owner's other callbacks hold too. The thread wakes
+    at the next step's time (or when :meth:`wake` is called), never on a fixed poll, so a node's
+    executor is woken only by what arrives (at 50 Hz its wake-ups alone would cost several per cent
+    of a core).
+    """
+
+    def __init__(self, pacer: Callable[[], RealTimePacer], lock: threading.RLock, running: Callable[[], bool],
+                 take_step: Callable[[], bool], after: Callable[[], object], alive: Callable[[], bool]) -> None:
+        self._pacer, self._lock, self._running, self._take_step = pacer, lock, running, take_step
+        self._after, self._alive = after, alive
+        self._halt, self._woken = threading.Event(), threading.Event()
+        self._thread = threading.Thread(target=self._run, name="real-time steps", daemon=True)
+
+    def start(self) -> None:
+        """Start the thread (once); it steps whenever ``running()``."""
+        if not self._thread.is_alive():
+            self._thread.start()
+        self.wake()
+
+    def wake(self) -> None:
+        """Look at the schedule now (after a start or a reset)."""
+        self._woken.set()
+
+    def stop(self, timeout: float = 2.0) -> None:
+        """End the thread and wait for it."""
+        self._halt.set()
+        self._woken.set()
+        if self._thread.is_alive():
+            self._thread.join(timeout=timeout)
+
+    def _run(self) -> None:
+        while not self._halt.is_set() and self._alive():
+            pause = 0.5
+            with self._lock:
+                if self._running():
+                    pacer = self._pacer()
+                    for _ in range(pacer.due()):
+                        started = time.monotonic()
+                        if not self._take_step():
+                            break
+                        pacer.record(time.monotonic() - started)
+                    self._after()
+                    pause = (pacer.t0 or 0.0) + (pacer.steps + 1) * pacer.dt - time.monotonic()
+            self._woken.wait(timeout=min(max(pause, 0.0), 0.5))
+            self._woken.clear()

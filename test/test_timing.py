@@ -1,0 +1,45 @@
+"""Real-time pacing (tether_sim_ros.timing, no ROS): which steps are due, and the thread that takes them."""
+
+from __future__ import annotations
+
+import threading
+import time
+
+from tether_sim_ros.timing import RealTimeLoop, RealTimePacer
+
+
+def test_pacer_counts_due_steps_and_slips_instead_of_bursting():
+    pacer = RealTimePacer(dt=0.1, max_catchup=3)
+    pacer.start(now=100.0)
+    assert pacer.due(now=100.05) == 0
+    assert pacer.due(now=100.1) == 1  # step 1 falls due at t0 + dt
+    pacer.record(0.001, now=100.1)
+    assert pacer.due(now=101.0) == 3  # 9 due, 3 taken at once, the schedule moves by the other 6
+    assert pacer.slips == 1 and abs(pacer.slipped_s - 0.6) < 1e-9
+
+
+def test_loop_takes_each_step_when_due_and_sleeps_in_between():
+    # 20 steps of 10 ms: taken one at a time at their times (never early), from a thread, under the lock
+    pacer = RealTimePacer(dt=0.01, max_catchup=3)
+    lock = threading.RLock()
+    taken: list[float] = []
+    done = threading.Event()
+
+    def step() -> bool:
+        assert lock._is_owned()  # type: ignore[attr-defined]
+        taken.append(time.monotonic())
+        if len(taken) == 20:
+            done.set()
+        return len(taken) < 20
+
+    loop = RealTimeLoop(lambda: pacer, lock, lambda: not done.is_set(), step, lambda: None, lambda: True)
+    pacer.start()
+    loop.start()
+    try:
+        assert done.wait(timeout=10.0)
+    finally:
+        loop.stop()
+    assert len(taken) == 20
+    for k, when in enumerate(taken, start=1):
+        assert when >= pacer.t0 + k * pacer.dt - 1e-3  # a step is never taken before its time
+    assert taken[-1] - taken[0] >= 19 * pacer.dt - 2e-3  # spread over their times, not a burst
