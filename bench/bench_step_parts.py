@@ -89,7 +89,7 @@ def main() -> None:
     solver = system.solver
     spec, wind = solver.spec, system.wind.kernel()
     (z, _, R, _, _, _, _, ab, pivots, terms, nodes, old_rows, _, f_old, f_new, hull_inputs, js, jf, jw, jp, jv,
-     point, reach) = solver.work
+     point, reach, *_) = solver.work
     n_cable = 4 * args.nodes
     current = system.state_vector
     Y_old, X_old = current[:n_cable].reshape(-1, 4).copy(), current[n_cable:].copy()
