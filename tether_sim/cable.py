@@ -56,7 +56,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
-from .atmosphere import air_density, atmosphere_constants, density_at
+from .atmosphere import atmosphere_constants, density_at
 from .jit import compiled
 from .params import AtmosphereParams, Params
 from .wind import SteadyWind, WindKernel, winds_into
@@ -66,8 +66,6 @@ if TYPE_CHECKING:
     from .wind import WindModel
 
 Array = NDArray[np.float64]
-WindFunction = Callable[[Array, Array, float], tuple[Array, Array]]
-"""``wind(x, z, t) -> (W_x, W_z)``: air velocity (m/s, ground frame) at points x, z (m) at time t (s)."""
 
 U, V, PHI, EPS = 0, 1, 2, 3
 BANDS = (5, 5)  # (lower, upper) bandwidth of the Jacobian
@@ -303,20 +301,6 @@ def environment_into(x: Array, z: Array, t: float, wind: WindKernel, atmosphere:
     for j in range(x.size):
         density[j] = density_at(atmosphere, z[j])
     winds_into(wind, x, z, t, 0, wind_x, wind_z)
-
-
-def sample_environment(
-    x: Array, z: Array, t: float, wind: WindFunction | None, atmosphere: AtmosphereParams
-) -> Environment:
-    """Wind and density at points (x, z) (m above the anchor) at time t (s), from a wind function."""
-    density = air_density(atmosphere, z)
-    if wind is None:
-        zeros = np.zeros_like(x)
-        return Environment(density, zeros, zeros.copy())
-    wind_x, wind_z = wind(x, z, t)
-    wind_x = np.broadcast_to(np.asarray(wind_x, float), x.shape)
-    wind_z = np.broadcast_to(np.asarray(wind_z, float), x.shape)
-    return Environment(density, wind_x, wind_z)
 
 
 def uniform_wind(speed_x: float, speed_z: float = 0.0) -> SteadyWind:

@@ -25,7 +25,7 @@ from numpy.typing import ArrayLike, NDArray
 from ..params import Params, TurbulenceParams
 from . import limits
 from .gusts import MeanWind, OneCosineGust
-from .kernel import SampledWind, WindKernel, _disturbance_of, kernel_of, sample_wind
+from .kernel import SampledWind, WindKernel, _disturbance_of, kernel_of
 from .spectra import TurbulenceSeries, VonKarmanSpectrum, synthesize_veers
 
 __all__ = [
@@ -229,11 +229,10 @@ class WindField(SampledWind):
         return self._disturbance(np.full(times.shape, float(self.reference_x)), times)[1]
 
 
-class SteadyWind:
+class SteadyWind(SampledWind):
     """A steady, uniform wind ``(W_x, W_z)`` (m/s, ground frame) everywhere and at all times.
 
-    The tether-alone studies' wind (``tether-sim cable``), and calm air for ``(0, 0)``. Also callable
-    as a ``wind(x, z, t)`` function (the statics' interface).
+    The tether-alone studies' wind (``tether-sim cable``), and calm air for ``(0, 0)``.
     """
 
     def __init__(self, speed_x: float, speed_z: float = 0.0) -> None:
@@ -244,16 +243,6 @@ class SteadyWind:
     def kernel(self) -> WindKernel:
         """A one-sample record: constant in space and time."""
         return self._kernel
-
-    def velocity(self, x: ArrayLike, z: ArrayLike, t: float) -> tuple[FloatArray, FloatArray]:
-        """(W_x, W_z) (m/s) at points (x, z) (m): the same everywhere."""
-        x_array, z_array = limits.points(x, z)
-        return sample_wind(self._kernel, x_array, z_array, limits.time(t), on_tether=False)
-
-    velocity_on_tether = velocity
-
-    def __call__(self, x: ArrayLike, z: ArrayLike, t: float) -> tuple[FloatArray, FloatArray]:
-        return self.velocity(x, z, t)
 
     def vertical_gust_at_reference(self, t: ArrayLike) -> FloatArray:
         """No gust: zeros shaped like ``t``."""

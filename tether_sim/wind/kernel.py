@@ -14,6 +14,7 @@ Ground frame (``x`` downwind, ``z`` up, origin at the anchor), SI units: m, s, m
 from __future__ import annotations
 
 import math
+from abc import ABC, abstractmethod
 from collections.abc import Sequence
 from typing import TYPE_CHECKING, NamedTuple
 
@@ -333,7 +334,7 @@ def _pointwise(loop, points: ArrayLike, *constants) -> FloatArray:  # type: igno
     return out.reshape(values.shape)
 
 
-class SampledWind:
+class SampledWind(ABC):
     """What every wind model does with its :meth:`kernel`: the wind at points, for the hull or the tether.
 
     A model defines ``kernel()``; this gives it :meth:`velocity` (what the hull sees) and
@@ -341,8 +342,9 @@ class SampledWind:
     gusts are kept off the tether), both checking their inputs once, here.
     """
 
-    def kernel(self) -> WindKernel:  # pragma: no cover - every model defines it
-        raise NotImplementedError
+    @abstractmethod
+    def kernel(self) -> WindKernel:
+        """The model as a :class:`WindKernel` (each model builds its own)."""
 
     def velocity(self, x: ArrayLike, z: ArrayLike, t: float) -> tuple[FloatArray, FloatArray]:
         """The wind (W_x, W_z) (m/s, ground frame) at points (x, z) (m, broadcastable) at time ``t`` (s)."""
