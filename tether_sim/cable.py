@@ -638,6 +638,7 @@ class Tether:
         time: float = 0.0,
         props: CableProperties | None = None,
     ) -> None:
+        # step.py assembles the step from this module's box rows, so it imports cable: import it here
         from .step import StepSolver
 
         self.props = props if props is not None else CableProperties.from_params(params)
