@@ -110,3 +110,11 @@
       # available here. README: the stability verdict is also given at eta_f = 0.5.
       fin_efficiency: 1.0
       fin_aft: 27.5                 # m, fins' aerodynamic centre at 0.84 L (ASSUMED: fins over 0.72-0.97 L); l_f = 12.8 m
+    winch:                          # at the anchor (the drum's exit point); speeds in unstretched m/s, + pays out
+      min_length: 300.0             # m: hauling in stops (and brakes) here
+      max_length: 1200.0            # m: the drum's capacity (assumed; the note's tether is 980 m)
+      max_speed: 1.5                # m/s (90 m/min, an assumed rating: aerostat winches run 30-120 m/min)
+      max_acceleration: 0.5         # m/s^2: the drive's limit, also used to stop at a limit or on timeout
+      drive: first_order            # ideal | first_order
+      time_constant: 0.5            # s, first_order: the drive's speed-loop lag
+      command_timeout: 1.0          # s without a valid command: decelerate to rest and brake

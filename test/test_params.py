@@ -46,7 +46,7 @@ def test_defaults_are_the_notes_tether() -> None:
         ({"tether.nodes": True}, "tether.nodes = True: expected an integer"),
         ({"atmosphere.model": "mars"}, "atmosphere.model = 'mars': expected one of 'isa', 'fixed'"),
         ({"tether.colour": 1}, "tether.colour: unknown parameter"),
-        ({"winch.speed": 1}, "unknown parameter section 'winch'"),
+        ({"drum.speed": 1}, "unknown parameter section 'drum'"),
     ],
 )
 def test_bad_values_name_the_key_and_the_range(override: dict, fragment: str) -> None:

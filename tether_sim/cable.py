@@ -202,6 +202,8 @@ class CableProperties:
                 0.0 if g is None else g.friction_coefficient,
                 1.0 if g is None else g.friction_velocity,
                 0.0 if g is None else g.static_deflection(self.weight_per_length),
+                self.ds, 0.0, 0.0,  # the old level's spacing and both levels' reel speeds: a fixed length
+                float(self.nodes),
             ])
             object.__setattr__(self, "_constants", cached)
         return cached
@@ -237,6 +239,11 @@ C_DS, C_MASS, C_WEIGHT, C_EA, C_DRAG_T, C_DRAG_N, C_FLOOR, C_SLACK = range(8)
 # ... and the ground (GroundContact; C_GROUND = 0: no ground; C_GROUND_REST: the static deflection, m)
 C_GROUND, C_GROUND_HEIGHT, C_GROUND_K, C_GROUND_ONSET, C_GROUND_C, C_GROUND_MU, C_GROUND_VF = range(8, 15)
 C_GROUND_REST = 15
+# ... and the winch (docs/model.md §1.5): a step's old level has spacing C_DS_OLD and reel speed C_REEL_OLD (m/s),
+# its new level C_DS and C_REEL_NEW. A solver's own copy of the constants carries them (step.StepSolver.reel_to);
+# CableProperties.constants() itself is the fixed length, C_DS_OLD = C_DS and no reeling.
+C_DS_OLD, C_REEL_OLD, C_REEL_NEW = 16, 17, 18
+C_NODES = 19  # the number of nodes, N (a float here)
 
 
 @dataclass(frozen=True)
@@ -577,15 +584,41 @@ def ground_terms_into(Y: Array, base: Array, alpha: float, c: Array, anchor: boo
 
 
 @compiled
+def ground_base_into(Y_old: Array, z_old: Array, dt: float, theta: float, reel_old: float, reel_new: float,
+                     base: Array) -> None:
+    """``base`` (m) for :func:`ground_terms_into` at the new level: ``z* = base + theta dt z_dot^{k+1}``.
+
+    The theta time integral of each node's own height rate from its old height ``z_old``: the material's
+    ``z_dot = u sin(phi) + v cos(phi)``, minus, on a reeled tether, the grid's motion along it (a grid node
+    slides along the material at ``c_j = L_dot (1 - j/(N-1))``, so its height moves by ``-c_j (1+eps) sin(phi)``
+    besides; docs/model.md §1.5), taken at the old level's shape with the theta-weighted reel speed so that
+    the contact stays local in the Jacobian.
+    """
+    n = Y_old.shape[0]
+    reel = theta * reel_new + (1.0 - theta) * reel_old
+    for j in range(n):
+        cs, sn = math.cos(Y_old[j, PHI]), math.sin(Y_old[j, PHI])
+        z_dot = Y_old[j, U] * sn + Y_old[j, V] * cs
+        base[j] = z_old[j] + (1.0 - theta) * dt * z_dot
+        if reel != 0.0:
+            base[j] -= dt * reel * (1.0 - j / (n - 1)) * (1.0 + Y_old[j, EPS]) * sn
+
+
+@compiled
 def box_rows_into(Y: Array, Y_old: Array, terms: Array, old_rows: Array, mass: float, ds: float, dt: float,
-                  theta: float, R: Array, offset: int) -> None:
+                  theta: float, reel: float, R: Array, offset: int) -> None:
     """The 4 (N-1) box equations (the module docstring's Eq. 10) into ``R[offset:]``, box by box.
 
     ``old_rows`` (N-1, 4): the old level's share, :func:`old_level_rows`. ``terms``: the node terms at
     ``Y`` (:func:`node_terms_into`). ``dt = inf`` drops the time terms (the statics' equations).
+    ``ds`` (m): the node spacing of the level ``Y``; ``reel`` (m/s): the winch's reel speed ``L_dot`` at
+    that level, which adds the convective term ``c_j M(Y_mean) (Y_b - Y_a)/ds`` of the moving grid,
+    ``c_j = L_dot (1 - xi_j)`` at the box's centre ``xi_j = (j + 1/2)/(N - 1)`` (docs/model.md §1.5;
+    0 for a fixed length).
     """
     inv2dt = 1.0 / (2.0 * dt)
-    for j in range(Y.shape[0] - 1):
+    boxes = Y.shape[0] - 1
+    for j in range(boxes):
         row = offset + 4 * j
         time_0 = time_1 = time_2 = time_3 = 0.0
         for node in (j, j + 1):  # M(Y^theta) (Y^new - Y^old) at both nodes of the box
@@ -612,6 +645,14 @@ def box_rows_into(Y: Array, Y_old: Array, terms: Array, old_rows: Array, mass: f
         space_1 = -0.5 * (terms[a, T_T] + terms[b, T_T]) * diff_p
         space_2 = -diff_u + mean_v * diff_p
         space_3 = -diff_v - mean_u * diff_p
+        if reel != 0.0:
+            # the grid moves along the material: + c_j M(Y_mean) (Y_b - Y_a), M affine in Y
+            grid = reel * (1.0 - (j + 0.5) / boxes)
+            mean_e = 0.5 * (Y[a, EPS] + Y[b, EPS])
+            space_0 += grid * mass * (diff_u - mean_v * diff_p)
+            space_1 += grid * mass * (diff_v + mean_u * diff_p)
+            space_2 += grid * diff_e
+            space_3 += grid * (1.0 + mean_e) * diff_p
         k = theta / ds
         # the distributed loads, weight, drag and ground alike, box-averaged: (F_a + F_b)/2
         load_1 = terms[a, T_F1] + terms[a, T_G1] + terms[b, T_F1] + terms[b, T_G1]
@@ -623,14 +664,16 @@ def box_rows_into(Y: Array, Y_old: Array, terms: Array, old_rows: Array, mass: f
 
 
 @compiled
-def old_level_rows(Y_old: Array, terms_old: Array, ds: float, theta: float, out: Array, scratch: Array) -> None:
-    """The old level's share of every box into ``out`` (N-1, 4): ``(1-theta) [K_old (Y_b-Y_a)/ds + (F_a+F_b)/2]``.
+def old_level_rows(Y_old: Array, terms_old: Array, mass: float, ds: float, theta: float, reel: float, out: Array,
+                   scratch: Array) -> None:
+    """The old level's share of every box into ``out`` (N-1, 4): ``(1-theta) [K_old (Y_b-Y_a)/ds + (F_a+F_b)/2]``
+    (with the moving grid's convective term at the old level's reel speed ``reel``, m/s, and spacing ``ds``).
 
     It is :func:`box_rows_into` at ``Y = Y_old`` with full weight (``theta = 1``) on that level and no
     time term (``dt = inf``), scaled by ``1 - theta``. ``scratch``: 4 (N-1) floats of work space.
     """
     out[:, :] = 0.0
-    box_rows_into(Y_old, Y_old, terms_old, out, 1.0, ds, math.inf, 1.0, scratch, 0)
+    box_rows_into(Y_old, Y_old, terms_old, out, mass, ds, math.inf, 1.0, reel, scratch, 0)
     for j in range(Y_old.shape[0] - 1):
         for r in range(4):
             out[j, r] = (1.0 - theta) * scratch[4 * j + r]
@@ -638,8 +681,9 @@ def old_level_rows(Y_old: Array, terms_old: Array, ds: float, theta: float, out:
 
 @inlined  # called box by box: a call would cost more than the block (see jit.inlined)
 def box_block(j: int, Y: Array, Y_old: Array, terms: Array, mass: float, ds: float, dt: float, theta: float,
-              J: Array) -> None:
-    """d(box j's 4 equations)/d(Y_a, Y_b) at the new level into ``J`` (4, 8), analytic."""
+              reel: float, J: Array) -> None:
+    """d(box j's 4 equations)/d(Y_a, Y_b) at the new level into ``J`` (4, 8), analytic (``reel``: the
+    new level's reel speed, m/s, of the moving grid's convective term, :func:`box_rows_into`)."""
     for r in range(4):
         for q in range(8):
             J[r, q] = 0.0
@@ -690,26 +734,50 @@ def box_block(j: int, Y: Array, Y_old: Array, terms: Array, mass: float, ds: flo
         J[3, offset + V] += k * (-sign)
         J[3, offset + U] += k * (-0.5 * diff_p)
         J[3, offset + PHI] += k * (-sign * mean_u)
+    if reel != 0.0:
+        # the moving grid: k c_j d/dY [M(Y_mean) (Y_b - Y_a)]
+        kg = k * reel * (1.0 - (j + 0.5) / (Y.shape[0] - 1))
+        mean_e = 0.5 * (Y[a, EPS] + Y[b, EPS])
+        for offset, sign in ((0, -1.0), (4, 1.0)):
+            J[0, offset + U] += kg * mass * sign
+            J[0, offset + V] += kg * mass * (-0.5 * diff_p)
+            J[0, offset + PHI] += kg * mass * (-sign * mean_v)
+            J[1, offset + V] += kg * mass * sign
+            J[1, offset + U] += kg * mass * (0.5 * diff_p)
+            J[1, offset + PHI] += kg * mass * (sign * mean_u)
+            J[2, offset + EPS] += kg * sign
+            J[3, offset + PHI] += kg * (1.0 + mean_e) * sign
+            J[3, offset + EPS] += kg * 0.5 * diff_p
 
 
 @compiled
 def cable_band_into(Y: Array, Y_old: Array, terms: Array, mass: float, ds: float, dt: float, theta: float,
-                    ab: Array, diagonal_row: int) -> None:
+                    reel: float, ab: Array, diagonal_row: int) -> None:
     """The anchor and box rows of the Jacobian into banded storage ``ab[diagonal_row + i - j, j] = J[i, j]``.
 
-    Rows are anchor-first (``u_0 = v_0 = 0``, then 4 rows per box); the top rows are the caller's
-    (they depend on what the top follows). ``ab`` is not cleared here.
+    Rows are anchor-first (:func:`anchor_rows`, then 4 rows per box); the top rows are the caller's
+    (they depend on what the top follows). ``ab`` is not cleared here. ``reel`` (m/s): the new level's
+    reel speed.
     """
-    ab[diagonal_row, 0] = 1.0  # anchor: u_0 = 0
+    ab[diagonal_row, 0] = 1.0  # anchor: u_0 - (1 + eps_0) L_dot = 0
+    ab[diagonal_row - 3, 3] = -reel  # ... its strain column
     ab[diagonal_row, 1] = 1.0  # anchor: v_0 = 0
     block = np.empty((4, 8))
     for j in range(Y.shape[0] - 1):
-        box_block(j, Y, Y_old, terms, mass, ds, dt, theta, block)
+        box_block(j, Y, Y_old, terms, mass, ds, dt, theta, reel, block)
         for r in range(4):
             i = 2 + 4 * j + r
             for q in range(8):
                 col = 4 * j + q
                 ab[diagonal_row + i - col, col] += block[r, q]
+
+
+@compiled
+def anchor_rows(Y: Array, reel: float) -> tuple[float, float]:
+    """Anchor (drum exit) rows: the material leaves the fixed exit point along its tangent at the reel speed,
+    ``u_0 = (1 + eps_0) L_dot`` (``reel`` = L_dot, unstretched m/s; the stretched material moves ``1 + eps``
+    times faster), ``v_0 = 0``. A fixed length (``reel`` 0) pins the anchor node."""
+    return Y[0, U] - (1.0 + Y[0, EPS]) * reel, Y[0, V]
 
 
 @compiled
@@ -743,21 +811,24 @@ class OldLevel:
     Y: Array
     space_and_source: Array  # (N-1, 4): (1-theta) [K_old (Y_b - Y_a)/ds + (F_a + F_b)/2]
     height: Array  # (N,) m: node heights above the anchor
-    height_rate: Array  # (N,) m/s: node vertical velocities u sin(phi) + v cos(phi)
+    reel: float = 0.0  # m/s: the winch's reel speed at this level (props: its length)
 
     @classmethod
-    def build(cls, Y: Array, env: Environment, props: CableProperties, theta: float) -> OldLevel:
+    def build(cls, Y: Array, env: Environment, props: CableProperties, theta: float, reel: float = 0.0) -> OldLevel:
+        """The old level ``Y`` of a tether of ``props.length``, reeled at ``reel`` (m/s) at that time."""
         Y = np.ascontiguousarray(Y, dtype=float)
         terms = _terms(Y, env, props)
         rows = np.empty((Y.shape[0] - 1, 4))
-        old_level_rows(Y, terms, props.ds, theta, rows, np.empty(4 * (Y.shape[0] - 1)))
+        old_level_rows(Y, terms, props.mass_per_length, props.ds, theta, float(reel), rows,
+                       np.empty(4 * (Y.shape[0] - 1)))
         _, z = node_positions(Y, props)
-        rate = Y[:, U] * np.sin(Y[:, PHI]) + Y[:, V] * np.cos(Y[:, PHI])
-        return cls(Y=Y.copy(), space_and_source=rows, height=z, height_rate=rate)
+        return cls(Y=Y.copy(), space_and_source=rows, height=z, reel=float(reel))
 
-    def ground_base(self, dt: float, theta: float) -> Array:
-        """``z^k + (1-theta) dt z_dot^k`` (m): where the new level meets the ground (:func:`ground_terms_into`)."""
-        return self.height + (1.0 - theta) * dt * self.height_rate
+    def ground_base(self, dt: float, theta: float, reel_new: float = 0.0) -> Array:
+        """Where the new level meets the ground (:func:`ground_base_into`), m."""
+        base = np.empty(self.Y.shape[0])
+        ground_base_into(self.Y, self.height, dt, theta, self.reel, float(reel_new), base)
+        return base
 
 
 def _terms(Y: Array, env: Environment, props: CableProperties, base: Array | None = None,
@@ -778,8 +849,8 @@ def _terms(Y: Array, env: Environment, props: CableProperties, base: Array | Non
 
 
 def _new_level_terms(Y: Array, old: OldLevel, env: Environment, props: CableProperties, dt: float,
-                     theta: float) -> Array:
-    return _terms(Y, env, props, old.ground_base(dt, theta), theta * dt)
+                     theta: float, reel: float) -> Array:
+    return _terms(Y, env, props, old.ground_base(dt, theta, reel), theta * dt)
 
 
 def top_velocity_rows(Y_top: Array, velocity: Array) -> Array:
@@ -796,14 +867,17 @@ def residual(
     dt: float,
     theta: float,
     top_velocity: Array,
+    reel: float = 0.0,
 ) -> Array:
-    """The 4N equations of one step (anchor rows, box rows, top rows), for the new level ``Y``."""
+    """The 4N equations of one step (anchor rows, box rows, top rows), for the new level ``Y`` of a tether of
+    ``props.length`` reeled at ``reel`` (m/s) at the new time (``old``: the old level, with its own)."""
     Y = np.ascontiguousarray(Y, dtype=float)
     n = 4 * props.nodes
     R = np.empty(n)
-    R[0], R[1] = Y[0, U], Y[0, V]
-    terms = _new_level_terms(Y, old, env, props, dt, theta)
-    box_rows_into(Y, old.Y, terms, old.space_and_source, props.mass_per_length, props.ds, dt, theta, R, 2)
+    R[0], R[1] = anchor_rows(Y, float(reel))
+    terms = _new_level_terms(Y, old, env, props, dt, theta, float(reel))
+    box_rows_into(Y, old.Y, terms, old.space_and_source, props.mass_per_length, props.ds, dt, theta, float(reel), R,
+                  2)
     R[n - 2], R[n - 1] = top_rows(Y, float(top_velocity[0]), float(top_velocity[1]))
     return R
 
@@ -816,12 +890,14 @@ def banded_jacobian(
     dt: float,
     theta: float,
     top_velocity: Array,
+    reel: float = 0.0,
 ) -> Array:
-    """The full 4N x 4N Jacobian in LAPACK banded storage (11 x 4N), ``ab[5 + i - j, j] = J[i, j]``."""
+    """The full 4N x 4N Jacobian in LAPACK banded storage (11 x 4N), ``ab[5 + i - j, j] = J[i, j]`` (of
+    :func:`residual`, same arguments)."""
     Y = np.ascontiguousarray(Y, dtype=float)
     ab = np.zeros((BANDS[0] + BANDS[1] + 1, 4 * props.nodes))
-    terms = _new_level_terms(Y, old, env, props, dt, theta)
-    cable_band_into(Y, old.Y, terms, props.mass_per_length, props.ds, dt, theta, ab, BANDS[1])
+    terms = _new_level_terms(Y, old, env, props, dt, theta, float(reel))
+    cable_band_into(Y, old.Y, terms, props.mass_per_length, props.ds, dt, theta, float(reel), ab, BANDS[1])
     top_band_into(Y, float(top_velocity[0]), float(top_velocity[1]), ab, BANDS[1])
     return ab
 
@@ -928,9 +1004,16 @@ class Tether:
         self._state[:] = np.asarray(value, dtype=float).ravel()
 
     # -- observation ---------------------------------------------------------------------
+    @property
+    def length(self) -> float:
+        """Deployed unstretched length (m): ``props.length`` until a winch reels it (:meth:`step`'s ``reel``)."""
+        return self._solver.length
+
     def positions(self) -> tuple[Array, Array]:
         """Node positions (m, ground frame)."""
-        return node_positions(self.Y, self.props)
+        x, z = np.empty(self.props.nodes), np.empty(self.props.nodes)
+        positions_into(np.ascontiguousarray(self.Y), self._solver.spec.cable[C_DS], x, z)
+        return x, z
 
     def tensions(self) -> Array:
         """Tension at every node (N), anchor first."""
@@ -955,17 +1038,24 @@ class Tether:
         dt: float,
         top_velocity: Callable[[float], Array],
         top_target: Callable[[float], Array] | None = None,
+        reel: tuple[float, float] | None = None,
     ) -> None:
         """Advance by ``dt`` (s).
 
         ``top_velocity(t)`` is the ground-frame velocity (m/s) of the point the top follows;
         ``top_target(t)`` (optional) its position (m, ground frame) for the drift correction.
+        ``reel``: a winch's deployed length (m) and reel speed (m/s) at the end of the step, the speed
+        linear in time over it (None: the length stays; docs/model.md §1.5).
         Raises :class:`CableSolverError` if the step fails after ``sim.max_subdivisions`` halvings;
         the state is then unchanged.
         """
-        from .step import StepFailureError, advance_subdivided
+        from .step import ReelSegment, StepFailureError, advance_subdivided
 
         t_new = self.time + dt
+        segment = None
+        if reel is not None:
+            segment = ReelSegment(self.time, self.length, self._solver.reel_speed, t_new, float(reel[0]),
+                                  float(reel[1]))
         correction = np.zeros(2)
         if top_target is not None:
             x, z = self.positions()
@@ -976,7 +1066,7 @@ class Tether:
 
         def leaf(t_old: float, t_end: float) -> None:
             self._velocity[:] = np.asarray(top_velocity(t_end), float) + correction
-            self._solver.advance(self._state, t_old, t_end, self._velocity, kernel)
+            self._solver.advance(self._state, t_old, t_end, self._velocity, kernel, segment)
             self.time = t_end
 
         try:

@@ -235,6 +235,45 @@ class GroundParams:
 
 
 @dataclass(frozen=True)
+class WinchParams:
+    """The winch at the anchor: pays tether out or hauls it in at a commanded speed (docs/model.md §1.5).
+
+    The drum's exit point is the anchor; the deployed (unstretched) length starts at ``tether.length``
+    and stays within ``[min_length, max_length]``. Speeds are unstretched length per second, positive
+    paying out (reel-out), negative hauling in.
+    """
+
+    min_length: float = _spec(
+        "m", "shortest deployed unstretched length: hauling in stops there (brake engaged)", lo=0.0, lo_open=True,
+        hi=1.0e5,
+    )
+    max_length: float = _spec(
+        "m", "longest deployed unstretched length (the drum's capacity): paying out stops there (brake engaged)",
+        lo=0.0, lo_open=True, hi=1.0e5,
+    )
+    max_speed: float = _spec(
+        "m/s", "largest reel-out or haul-in speed; commands beyond it are clipped (with a warning)", lo=0.0,
+        lo_open=True, hi=100.0,
+    )
+    max_acceleration: float = _spec(
+        "m/s^2", "largest rate of change of the reel speed (the drive's torque limit); also the deceleration the "
+        "winch uses to stop at a length limit or after a command timeout", lo=0.0, lo_open=True, hi=100.0,
+    )
+    drive: str = _spec(
+        "-", "drive model: 'ideal' (the speed follows the command at the acceleration limit) or 'first_order' "
+        "(it follows through a first-order lag of time_constant, as a drive's speed loop, within that limit)",
+        choices=("ideal", "first_order"),
+    )
+    time_constant: float = _spec(
+        "s", "time constant of the 'first_order' drive's speed response", lo=0.0, lo_open=True, hi=100.0,
+    )
+    command_timeout: float = _spec(
+        "s", "a winch whose last valid command is older than this decelerates to rest and brakes (a lost "
+        "controller must not keep paying out)", lo=0.0, lo_open=True, hi=1.0e4,
+    )
+
+
+@dataclass(frozen=True)
 class EnvironmentParams:
     """Gravity."""
 
@@ -452,6 +491,7 @@ class Params:
     turbulence: TurbulenceParams
     hull: HullParams
     aero: AeroParams
+    winch: WinchParams
 
 
 # --------------------------------------------------------------------------------------------
@@ -696,7 +736,18 @@ def params_from_tree(tree: Mapping[str, Any], where: str = "") -> Params:
         if name not in tree:
             raise ParameterError(f"{name}: missing parameter section{where}")
         built[name] = _build_section(name, cls, tree[name], where)
+    _check_winch_lengths(built["winch"], where)
     return Params(**built)
+
+
+def _check_winch_lengths(winch: WinchParams, where: str) -> None:
+    """The winch's length limits must be a range: min_length < max_length. (``tether.length`` may lie outside
+    it, a study of a shorter or longer tether: the winch then only moves towards the range.)"""
+    if not winch.min_length < winch.max_length:
+        raise ParameterError(
+            f"winch.min_length = {winch.min_length:g} m, winch.max_length = {winch.max_length:g} m{where}: "
+            "expected min_length < max_length"
+        )
 
 
 def parse_override(text: str) -> tuple[str, Any]:

@@ -34,6 +34,7 @@ from .messages import ERROR, OK, WARN, DiagnosticStatus, NonFiniteError, check_t
 from .params import Params
 from .system import RECORD_COLUMNS, CoupledSolverError, CoupledSystem, TrimState, solve_trim
 from .telemetry import Telemetry
+from .winch import CommandResult, Winch, WinchProfile, winch_motions
 from .wind import (
     WIND_MODELS,
     MeanWind,
@@ -67,12 +68,15 @@ TIMESERIES_COLUMNS = (
     "tether_angle_top_deg",
     "tether_angle_ground_deg",
     "top_gap_m",
+    "tether_length_m",
+    "reel_speed_mps",
 )
 """Columns of a recorded run (``timeseries.csv``): time; mass-centre position (ground frame); pitch
 (nose-up +); body velocities u (forward), w (down); pitch rate; angle of attack; tensions at the hull
 and at the anchor; the vertical gust at the hull's reference position; mass-centre velocity (ground
-frame); confluence point; tether tangent angles above the horizontal at both ends; and the distance
-between the tether's integrated top node and the hull's confluence point."""
+frame); confluence point; tether tangent angles above the horizontal at both ends; the distance
+between the tether's integrated top node and the hull's confluence point; the deployed unstretched
+tether length and the winch's reel speed (+ pays out)."""
 
 PROGRESS_STEPS = 2000
 """Steps a recorded run takes in compiled code between two progress reports."""
@@ -177,6 +181,8 @@ class Simulation:
         self.statistics = RunStatistics()
         self.failure = ""
         self._row = np.zeros(len(RECORD_COLUMNS))
+        self.winch = Winch(params.winch, params.tether.length)
+        """The winch at the anchor (:mod:`tether_sim.winch`): braked at ``tether.length`` until commanded."""
 
     # -- state ----------------------------------------------------------------------------
     @property
@@ -203,8 +209,14 @@ class Simulation:
     def reset(self, start_time: float = 0.0) -> None:
         """Back to trim at ``start_time`` (s); forgets a failure and the ground report."""
         self.system.reset(start_time)
+        self.winch.reset(self.params.tether.length, start_time)
         self.ground = GroundReport()
         self.failure = ""
+
+    def command_winch(self, speed_mps: float, time_s: float | None = None) -> CommandResult:
+        """A reel-speed command (m/s, + pays out) at ``time_s`` (s; default now): :meth:`Winch.command`
+        (clipped to ``winch.max_speed``; ValueError for NaN/inf, the last valid command kept)."""
+        return self.winch.command(speed_mps, self.time if time_s is None else time_s)
 
     # -- stepping -------------------------------------------------------------------------
     def step(self, dt: float | None = None) -> None:
@@ -216,7 +228,11 @@ class Simulation:
         system = self.system
         t_old = system.time
         row = self._row
-        system.step(dt, row)
+        winch = self.winch
+        motion = winch.motion(t_old + (self.dt if dt is None else float(dt)))
+        moving = motion.speed_mps != 0.0 or winch.state.speed_mps != 0.0
+        system.step(dt, row, reel=(motion.length_m, motion.speed_mps) if moving else None)
+        winch.accept(motion)
         # one level: the ground policy on its scalars (the batch form costs a dozen numpy calls a step)
         lowest = float(row[_LOWEST])
         grounded = float(row[_GROUNDED])
@@ -232,7 +248,7 @@ class Simulation:
         """
         if self.failure:
             return None
-        saved = self.system.state_vector, self.system.time
+        saved = self.system.state_vector, self.system.time, self.winch.state, self.system.solver.reel_snapshot()
         try:
             self.step()
             telemetry, finite = self.system.observe()
@@ -242,7 +258,9 @@ class Simulation:
             self.failure = f"solver failure, holding the last good state (t = {self.time:.3f} s): {exc}"
             return None
         except (GroundClearanceError, NonFiniteError) as exc:  # GroundClearanceError: sim.below_anchor fail
-            self.system.state_vector, self.system.time = saved
+            self.system.state_vector, self.system.time = saved[0], saved[1]
+            self.winch.accept(saved[2])
+            self.system.solver.restore_reel(saved[3])
             kind = "non-finite state, nothing published" if isinstance(exc, NonFiniteError) else "below the anchor"
             self.failure = f"{kind}, holding the last good state (t = {self.time:.3f} s): {exc}"
             return None
@@ -266,12 +284,31 @@ class Simulation:
             "below_anchor_deepest_m": f"{self.ground.deepest_m:.2f}",
             "ground_contact_s": f"{self.ground.contact_s:.1f}",
             "grounded_length_m": f"{self.ground.grounded_last_m:.1f}",
+            **self.winch_diagnostics(),
+        }
+
+    def winch_diagnostics(self) -> dict[str, str]:
+        """The winch's state for ``/diagnostics`` (strings): length, speed, command, brake, limit, timeout."""
+        state, winch = self.winch.state, self.winch
+        return {
+            "winch_length_m": f"{state.length_m:.3f}",
+            "winch_speed_mps": f"{state.speed_mps:.3f}",
+            "winch_command_mps": f"{winch.commanded_mps:.3f}",
+            "winch_brake": "engaged" if state.brake else "released",
+            "winch_limit": state.limit or "none",
+            "winch_command_timeout": "timed out" if state.timed_out else "ok",
+            "winch_commands_clipped": str(winch.clipped_commands),
+            "winch_commands_refused": str(winch.refused_commands),
         }
 
     # -- recorded runs (the studies) ------------------------------------------------------
     def run(self, duration: float, start_time: float = 0.0, progress: Callable[[float], None] | None = None,
-            telemetry_sink: Callable[[Telemetry], None] | None = None, record_every: int = 1) -> dict[str, Array]:
+            telemetry_sink: Callable[[Telemetry], None] | None = None, record_every: int = 1,
+            winch_profile: WinchProfile | None = None) -> dict[str, Array]:
         """From trim at ``start_time`` (s, <= 0, a whole number of steps) to ``duration`` (s).
+
+        ``winch_profile``: the winch's reel-speed command against time (:class:`~tether_sim.winch.WinchProfile`,
+        sampled at each step's start); None: the winch stays braked at ``tether.length``.
 
         Returns the :data:`TIMESERIES_COLUMNS` of every ``record_every``-th level (and the last one);
         :attr:`statistics` has the mean, std, extremes and their times of every column over *every*
@@ -289,6 +326,10 @@ class Simulation:
         step_ends = np.minimum(start_time + np.arange(1, n_steps + 1) * self.dt, duration)
         buffer = np.empty((PROGRESS_STEPS + 1, len(RECORD_COLUMNS)))
         kept: list[dict[str, Array]] = []
+        reel = None
+        if winch_profile is not None:
+            lengths, speeds, _ = winch_motions(self.winch, winch_profile, step_ends)
+            reel = (lengths, speeds)
 
         def take(levels: Array, first_level: int) -> None:
             """Book recorded levels ``first_level ..``: ground policy, statistics, the kept record."""
@@ -311,9 +352,10 @@ class Simulation:
             first = k
             if telemetry_sink is None:
                 k, _ = system.run_recorded(step_ends, buffer, k, min(k + PROGRESS_STEPS, n_steps),
-                                           stop_below_anchor=self.fail_below_anchor, row_offset=first)
+                                           stop_below_anchor=self.fail_below_anchor, row_offset=first, reel=reel)
             else:
-                system.step(float(step_ends[k]) - system.time)
+                system.step(float(step_ends[k]) - system.time,
+                            reel=None if reel is None else (float(reel[0][k]), float(reel[1][k])))
                 k += 1
                 system.record(buffer[1])
                 telemetry_sink(system.telemetry())

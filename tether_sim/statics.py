@@ -190,8 +190,8 @@ def march_into(c: Array, atmosphere: Array, wind: WindKernel, time: float, angle
             node_terms_into(pair, env[0], env[1], env[2], c, terms)
             ground_terms_into(pair, points[1], 0.0, c, a == 0, terms)  # the ground at the nodes' heights
             # at rest the box equations are the statics: no time terms (dt = inf), all weight on one level
-            box_rows_into(pair, pair, terms, zero_rows, c[C_MASS], ds, math.inf, 1.0, rows, 0)
-            box_block(0, pair, pair, terms, c[C_MASS], ds, math.inf, 1.0, block)
+            box_rows_into(pair, pair, terms, zero_rows, c[C_MASS], ds, math.inf, 1.0, 0.0, rows, 0)
+            box_block(0, pair, pair, terms, c[C_MASS], ds, math.inf, 1.0, 0.0, block)
             j00, j01, j10, j11 = block[0, PHI], block[0, EPS], block[1, PHI], block[1, EPS]
             if a > 0:  # the ground's force at node a also moves with its height z_a(phi_a, eps_a): (G_a + G_b)/2
                 # (the anchor's is node 1's, fixed here)
@@ -352,7 +352,7 @@ def _grounded_rows(props: CableProperties, Y: Array, kernel: WindKernel, time: f
     node_terms_into(Y, density, wind_x, wind_z, c, terms)
     ground_terms_into(Y, z, 0.0, c, True, terms)
     rows4 = np.empty(4 * (n - 1))
-    box_rows_into(Y, Y, terms, np.zeros((n - 1, 4)), props.mass_per_length, ds, math.inf, 1.0, rows4, 0)
+    box_rows_into(Y, Y, terms, np.zeros((n - 1, 4)), props.mass_per_length, ds, math.inf, 1.0, 0.0, rows4, 0)
     w = max(props.weight_per_length, 1e-9)
     R = np.empty(2 * n)
     R[: 2 * (n - 1)] = rows4.reshape(n - 1, 4)[:, :2].ravel() / w
@@ -369,7 +369,7 @@ def _grounded_rows(props: CableProperties, Y: Array, kernel: WindKernel, time: f
     dx[:, 0::2], dx[:, 1::2] = -weights * stretch * sn, weights * cs * STRAIN_SCALE
     block = np.empty((4, 8))
     for j in range(n - 1):
-        box_block(j, Y, Y, terms, props.mass_per_length, ds, math.inf, 1.0, block)
+        box_block(j, Y, Y, terms, props.mass_per_length, ds, math.inf, 1.0, 0.0, block)
         r = slice(2 * j, 2 * j + 2)
         J[r, 2 * j] += block[:2, PHI]
         J[r, 2 * j + 1] += block[:2, EPS] * STRAIN_SCALE

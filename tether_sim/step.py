@@ -38,18 +38,22 @@ from numpy.typing import NDArray
 from .atmosphere import density_at
 from .cable import (
     C_DS,
+    C_DS_OLD,
     C_MASS,
+    C_NODES,
+    C_REEL_NEW,
+    C_REEL_OLD,
     NODE_TERMS,
     PHI,
     STRAIN_SCALE,
     T_DT,
     T_T,
     CableProperties,
-    U,
-    V,
+    anchor_rows,
     box_rows_into,
     cable_band_into,
     environment_into,
+    ground_base_into,
     ground_terms_into,
     node_terms_into,
     old_level_rows,
@@ -99,9 +103,8 @@ def _evaluate(with_hull: bool, z: Array, Y_old: Array, X_old: Array, t_new: floa
     environment_into(nodes[0], nodes[1], t_new, wind, atmosphere, nodes[2], nodes[3], nodes[4])
     node_terms_into(Y, nodes[2], nodes[3], nodes[4], c, terms)
     ground_terms_into(Y, nodes[5], theta * dt, c, True, terms)  # nodes[5]: from the old level (implicit_step)
-    R[0] = Y[0, U]  # anchor: u_0 = 0
-    R[1] = Y[0, V]  # anchor: v_0 = 0
-    box_rows_into(Y, Y_old, terms, old_rows, c[C_MASS], c[C_DS], dt, theta, R, 2)
+    R[0], R[1] = anchor_rows(Y, c[C_REEL_NEW])  # the drum's exit: u_0 = (1 + eps_0) L_dot, v_0 = 0
+    box_rows_into(Y, Y_old, terms, old_rows, c[C_MASS], c[C_DS], dt, theta, c[C_REEL_NEW], R, 2)
     vx, vz = velocity[0], velocity[1]
     if with_hull:
         X = z[n_cable:]
@@ -141,7 +144,7 @@ def _jacobian(with_hull: bool, z: Array, Y_old: Array, dt: float, theta: float, 
     Y = z[:n_cable].reshape((n_nodes, 4))
     ab[:, :] = 0.0
     diagonal = ku  # ab[ku + i - j, j] = J[i, j]: the block LU factors elsewhere, so the band has no fill-in rows
-    cable_band_into(Y, Y_old, terms, c[C_MASS], c[C_DS], dt, theta, ab, diagonal)
+    cable_band_into(Y, Y_old, terms, c[C_MASS], c[C_DS], dt, theta, c[C_REEL_NEW], ab, diagonal)
     top_band_into(Y, hull_inputs[_VX], hull_inputs[_VZ], ab, diagonal)
     if not with_hull:
         return
@@ -202,13 +205,14 @@ def _factor(with_hull: bool, z: Array, Y_old: Array, X_old: Array, t_new: float,
 
 
 @compiled
-def _keep_level(z: Array, t: float, terms: Array, rates: Array, cached_level: Array, cached: Array,
+def _keep_level(z: Array, t: float, terms: Array, rates: Array, c: Array, cached_level: Array, cached: Array,
                 cached_terms: Array, cached_rates: Array) -> None:
-    """Keep what the last evaluation computed at the converged level: the next step's old level."""
+    """Keep what the last evaluation computed at the converged level: the next step's old level (with the
+    spacing and reel speed it was converged with)."""
     cached_level[:] = z
     cached_terms[:, :] = terms
     cached_rates[:] = rates
-    cached[0], cached[1] = 1.0, t
+    cached[0], cached[1], cached[2], cached[3] = 1.0, t, c[C_DS], c[C_REEL_NEW]
 
 
 @compiled
@@ -237,7 +241,9 @@ def implicit_step(with_hull: bool, Y_old: Array, X_old: Array, t_old: float, t_n
     n_nodes = Y_old.shape[0]
     n_cable = 4 * n_nodes
     # the old level: box rows' share and, with the hull, f(X^k, F^k)
-    reuse = reuse_old_level and cached[0] != 0.0 and cached[1] == t_old
+    # (the kept level was converged with the spacing and reel speed that are now the old level's: c[C_DS] then)
+    reuse = (reuse_old_level and cached[0] != 0.0 and cached[1] == t_old and cached[2] == c[C_DS_OLD]
+             and cached[3] == c[C_REEL_OLD])
     if reuse:
         for i in range(n_cable):
             if cached_level[i] != Y_old.flat[i]:
@@ -247,23 +253,21 @@ def implicit_step(with_hull: bool, Y_old: Array, X_old: Array, t_old: float, t_n
             if cached_level[n_cable + i] != X_old[i]:
                 reuse = False
                 break
-    positions_into(Y_old, c[C_DS], nodes[0], nodes[1])
+    positions_into(Y_old, c[C_DS_OLD], nodes[0], nodes[1])
     if reuse:
         # the wind's terms are those of the last evaluation; the ground's are the old level's own (at its
         # integrated heights), as without reuse
         ground_terms_into(Y_old, nodes[1], 0.0, c, True, cached_terms)
-        old_level_rows(Y_old, cached_terms, c[C_DS], theta, old_rows, scratch)
+        old_level_rows(Y_old, cached_terms, c[C_MASS], c[C_DS_OLD], theta, c[C_REEL_OLD], old_rows, scratch)
         f_old[:] = cached_rates
     else:
         environment_into(nodes[0], nodes[1], t_old, wind, atmosphere, nodes[2], nodes[3], nodes[4])
         node_terms_into(Y_old, nodes[2], nodes[3], nodes[4], c, terms)
         ground_terms_into(Y_old, nodes[1], 0.0, c, True, terms)
-        old_level_rows(Y_old, terms, c[C_DS], theta, old_rows, scratch)
+        old_level_rows(Y_old, terms, c[C_MASS], c[C_DS_OLD], theta, c[C_REEL_OLD], old_rows, scratch)
     # where the new level meets the ground: the theta time integral of each node's own vertical velocity
     # from its old height (cable.ground_terms_into), z* = nodes[5] + theta dt z_dot^{k+1}
-    for j in range(n_nodes):
-        z_dot = Y_old[j, U] * math.sin(Y_old[j, PHI]) + Y_old[j, V] * math.cos(Y_old[j, PHI])
-        nodes[5, j] = nodes[1, j] + (1.0 - theta) * dt * z_dot
+    ground_base_into(Y_old, nodes[1], dt, theta, c[C_REEL_OLD], c[C_REEL_NEW], nodes[5])
     cached[0] = 0.0  # valid again only if this step converges
     if with_hull and not reuse:
         point[0, 0], point[1, 0] = X_old[0], X_old[1]
@@ -317,7 +321,7 @@ def implicit_step(with_hull: bool, Y_old: Array, X_old: Array, t_old: float, t_n
                     R[:] = R_trial
                     r_max, worst = t_max, t_worst
                     if u_max <= tolerance and r_max <= tolerance:
-                        _keep_level(z, t_new, terms, f_new, cached_level, cached, cached_terms, cached_rates)
+                        _keep_level(z, t_new, terms, f_new, c, cached_level, cached, cached_terms, cached_rates)
                         return True, iterations, worst
                     continue
             if not _factor(with_hull, z, Y_old, X_old, t_new, dt, velocity, c, atmosphere, h, wind, theta, kl, ku,
@@ -349,7 +353,7 @@ def implicit_step(with_hull: bool, Y_old: Array, X_old: Array, t_old: float, t_n
         fresh = False  # the factors now belong to the previous iterate
         chord = newton_steps == 1 and step == 1.0  # a chord step may follow a full first step only
         if step == 1.0 and u_max <= tolerance and r_max <= tolerance:
-            _keep_level(z, t_new, terms, f_new, cached_level, cached, cached_terms, cached_rates)
+            _keep_level(z, t_new, terms, f_new, c, cached_level, cached, cached_terms, cached_rates)
             return True, iterations, worst
     if np.isfinite(r_max):
         worst = scaled_max(R, residual_weights)[1]
@@ -381,6 +385,47 @@ def predict_into(current: Array, previous: Array, step_previous: float, earlier:
     l2 = (dt - t0) * (dt - t1) / (t0 * t1)
     for i in range(current.size):
         out[i] = l0 * earlier[i] + l1 * previous[i] + l2 * current[i]
+
+
+@compiled
+def reel_to(c: Array, length: float, speed: float) -> None:
+    """The next step's new level on a reeled tether: deployed unstretched ``length`` (m) and reel speed
+    ``speed`` (m/s, + pays out) at its end; the current new level (spacing, speed) becomes its old one."""
+    nodes = round(c[C_NODES])
+    c[C_DS_OLD], c[C_REEL_OLD] = c[C_DS], c[C_REEL_NEW]
+    c[C_DS], c[C_REEL_NEW] = length / (nodes - 1), speed
+
+
+@compiled
+def hold_length(c: Array) -> None:
+    """The next step keeps the current length at reel speed 0 (a step taken without a winch's motion): after a
+    reeled step the current level's spacing and speed become the old level's. Nothing changes on a tether
+    that is not being reeled (its constants stay bit for bit, so a kept old level is still recognised)."""
+    if c[C_DS_OLD] != c[C_DS] or c[C_REEL_OLD] != 0.0 or c[C_REEL_NEW] != 0.0:
+        c[C_DS_OLD], c[C_REEL_OLD] = c[C_DS], c[C_REEL_NEW]
+        c[C_REEL_NEW] = 0.0
+
+
+@dataclass(frozen=True)
+class ReelSegment:
+    """The winch's motion over one step: reel speed linear in time from ``speed_old`` at ``t_old`` to
+    ``speed_new`` at ``t_new`` (s, m/s), the length its exact integral (the trapezoid over the whole step),
+    so a subdivided step meets the winch at the same length and speed at its end."""
+
+    t_old: float
+    length_old: float
+    speed_old: float
+    t_new: float
+    length_new: float
+    speed_new: float
+
+    def at(self, t: float) -> tuple[float, float]:
+        """Deployed length (m) and reel speed (m/s) at ``t`` (s) inside the step."""
+        if t >= self.t_new:
+            return self.length_new, self.speed_new
+        tau = t - self.t_old
+        slope = (self.speed_new - self.speed_old) / (self.t_new - self.t_old)
+        return self.length_old + tau * self.speed_old + 0.5 * slope * tau * tau, self.speed_old + slope * tau
 
 
 class StepFailureError(RuntimeError):
@@ -460,7 +505,8 @@ class StepSolver:
         self.size = n = 4 * nodes + (HULL_STATES if with_hull else 0)
         kl, ku = COUPLED_BANDS if with_hull else TETHER_BANDS
         self.spec = SolverSpec(
-            with_hull, props.constants(), props.atmosphere_constants(),
+            # the solver's own copy of the tether's constants: a winch changes its spacing and reel speed (reel_to)
+            with_hull, props.constants().copy(), props.atmosphere_constants(),
             model.constants() if model is not None else np.zeros(HULL_CONSTANTS), float(theta), float(tolerance),
             int(max_iterations), int(line_search_halvings), kl, ku,
         )
@@ -475,8 +521,9 @@ class StepSolver:
             np.zeros((6, 6)), np.zeros((6, 2)), np.zeros((6, 2)), np.zeros((2, 6)), np.zeros((2, 6)),  # Jacobians
             np.zeros((4, 1)),  # the hull's position and its wind, for winds_into
             np.zeros(box_factor_size(n, n - 4 * nodes)),  # the LU factors (newton.box_lu)
-            # the last converged level, what was evaluated there, [valid, time]: the next step's old level
-            np.zeros(n), np.zeros(2), np.zeros((nodes, NODE_TERMS)), np.zeros(HULL_STATES),
+            # the last converged level, what was evaluated there, [valid, time, spacing, reel speed]: the next
+            # step's old level
+            np.zeros(n), np.zeros(4), np.zeros((nodes, NODE_TERMS)), np.zeros(HULL_STATES),
         )
         self._last_wind: WindKernel | None = None
         self.history = (np.zeros((2, n)), np.zeros(2), np.zeros(1, dtype=np.int64), np.zeros(n))
@@ -486,6 +533,38 @@ class StepSolver:
         """Drop the predictor's history and the kept old level (the state was replaced)."""
         self.history[2][0] = 0
         self.work[-3][0] = 0.0
+
+    # -- the winch's moving boundary (docs/model.md §1.5) ---------------------------------------
+    @property
+    def length(self) -> float:
+        """Deployed unstretched length (m) of the current level."""
+        c = self.spec.cable
+        return float(c[C_DS] * (c[C_NODES] - 1.0))
+
+    @property
+    def reel_speed(self) -> float:
+        """Reel speed (m/s, + pays out) at the current level."""
+        return float(self.spec.cable[C_REEL_NEW])
+
+    def reel_to(self, length: float, speed: float) -> None:
+        """The next step ends at deployed ``length`` (m) and reel speed ``speed`` (m/s): :func:`reel_to`."""
+        reel_to(self.spec.cable, float(length), float(speed))
+
+    def reel_snapshot(self) -> tuple[float, float, float, float]:
+        """The reel constants, for :meth:`restore_reel` (a failed step must leave them as they were)."""
+        c = self.spec.cable
+        return float(c[C_DS]), float(c[C_DS_OLD]), float(c[C_REEL_OLD]), float(c[C_REEL_NEW])
+
+    def restore_reel(self, snapshot: tuple[float, float, float, float]) -> None:
+        c = self.spec.cable
+        c[C_DS], c[C_DS_OLD], c[C_REEL_OLD], c[C_REEL_NEW] = snapshot
+
+    def set_length(self, length: float, speed: float = 0.0) -> None:
+        """A new state at deployed ``length`` (m), reeling at ``speed`` (m/s): both levels' constants (a reset)."""
+        c = self.spec.cable
+        ds = float(length) / (c[C_NODES] - 1.0)
+        c[C_DS], c[C_DS_OLD], c[C_REEL_OLD], c[C_REEL_NEW] = ds, ds, float(speed), float(speed)
+        self.forget()
 
     def same_wind(self, wind: WindKernel) -> bool:
         """True when ``wind`` is the very kernel of the previous step (then its old level may be reused)."""
@@ -502,17 +581,26 @@ class StepSolver:
         levels, steps, count, _ = self.history
         levels[:], steps[:], count[0] = saved
 
-    def advance(self, current: Array, t_old: float, t_new: float, velocity: Array, wind: WindKernel) -> None:
+    def advance(self, current: Array, t_old: float, t_new: float, velocity: Array, wind: WindKernel,
+                reel: ReelSegment | None = None) -> None:
         """One step of the flat level ``current`` (``[Y, X]``, changed in place) from ``t_old`` to ``t_new`` (s).
 
-        ``velocity``: see :func:`_evaluate`. Raises :class:`StepFailureError` (``current`` unchanged).
+        ``velocity``: see :func:`_evaluate`. ``reel``: the winch's motion over the (outer) step that
+        contains this one, or None (the length stays). Raises :class:`StepFailureError` (``current`` and
+        the reel constants unchanged).
         """
+        snapshot = self.reel_snapshot()
+        if reel is not None:
+            self.reel_to(*reel.at(t_new))
+        else:
+            hold_length(self.spec.cable)
         converged, iterations, worst = advance_level(
             self.spec, self.work, self.history, current, float(t_old), float(t_new), velocity, wind,
             self.same_wind(wind),
         )
         self.stats.newton_iterations += int(iterations)
         if not converged:
+            self.restore_reel(snapshot)
             raise StepFailureError(float(t_new), int(worst))
 
 
@@ -542,12 +630,15 @@ __all__ = [
     "COUPLED_BANDS",
     "HULL_STATES",
     "TETHER_BANDS",
+    "ReelSegment",
     "SolverSpec",
     "StepFailureError",
     "StepSolver",
     "StepStats",
     "advance_level",
     "advance_subdivided",
+    "hold_length",
     "implicit_step",
     "predict_into",
+    "reel_to",
 ]

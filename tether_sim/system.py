@@ -38,8 +38,12 @@ from numpy.typing import NDArray
 from .atmosphere import air_density
 from .cable import (
     C_DS,
+    C_DS_OLD,
     C_EA,
     C_FLOOR,
+    C_NODES,
+    C_REEL_NEW,
+    C_REEL_OLD,
     C_SLACK,
     EPS,
     PHI,
@@ -62,11 +66,14 @@ from .statics import StaticShape, anchor_clearance, static_from_top
 from .step import (
     COUPLED_BANDS,
     HULL_STATES,
+    ReelSegment,
     SolverSpec,
     StepFailureError,
     StepSolver,
     advance_level,
     advance_subdivided,
+    hold_length,
+    reel_to,
 )
 from .telemetry import Telemetry
 from .wind import MeanWind, WindField, WindKernel, WindModel
@@ -84,14 +91,14 @@ _HULL_UPDATE_SCALE = np.ones(HULL_STATES)  # m, m, rad, m/s, m/s, rad/s
 RECORD_COLUMNS = (
     "t_s", "x_m", "z_m", "theta_rad", "u_mps", "w_mps", "q_radps", "tension_top_N", "tension_ground_N",
     "phi_top_rad", "phi_ground_rad", "lowest_node_m", "top_gap_m", "confluence_x_m", "confluence_z_m",
-    "grounded_length_m",
+    "grounded_length_m", "tether_length_m", "reel_speed_mps",
 )
 """What :meth:`CoupledSystem.run_recorded` records at every level: time (s); the hull's six states
 (ground position of the mass centre, pitch, body velocities, pitch rate); the tensions at both ends;
 the tether's end angles; the lowest tether node above the anchor (m, nodes 1 .. N-1; negative:
 below it); the gap between the integrated top node and the confluence point; the confluence point;
 the unstretched length of tether in contact with the ground (m, :func:`tether_sim.cable.grounded_length`; 0 without a
-ground)."""
+ground); the deployed unstretched length (m) and the winch's reel speed (m/s, + pays out)."""
 
 RUN_CONVERGED, RUN_STEP_FAILED, RUN_BELOW_ANCHOR = 0, 1, 2
 
@@ -118,17 +125,22 @@ def record_level_into(state: Array, n_cable: int, c: Array, h: Array, t: float, 
     row[12] = math.hypot(ct_x - x[top], ct_z - z[top])
     row[13], row[14] = ct_x, ct_z
     row[15] = grounded_length(c, z)
+    row[16] = c[C_DS] * (c[C_NODES] - 1.0)
+    row[17] = c[C_REEL_NEW]
 
 
 @compiled
 def _run_recorded(spec: SolverSpec, work: tuple, history: tuple, state: Array, time: Array, step_ends: Array,
                   first: int, last: int, correction_time: float, wind: WindKernel, x: Array, z: Array,
                   correction: Array, gap: Array, rows: Array, row_offset: int, stop_below_anchor: bool,
-                  iterations: NDArray[np.int64], same_wind: bool) -> tuple[int, int]:
+                  iterations: NDArray[np.int64], same_wind: bool, reel_lengths: Array, reel_speeds: Array,
+                  ) -> tuple[int, int]:
     """Steps ``first .. last - 1`` (to ``step_ends[k]``), recording level ``k + 1`` in ``rows[k + 1 - row_offset]``.
 
     Each step is :meth:`CoupledSystem.step`'s: the drift correction from the gap at the old level, then
-    :func:`tether_sim.step.advance_level`. Returns ``(next step, status)``: :data:`RUN_CONVERGED`,
+    :func:`tether_sim.step.advance_level`; with a winch (``reel_lengths``/``reel_speeds`` not empty) the
+    deployed length and reel speed at ``step_ends[k]`` first (:func:`tether_sim.step.reel_to`; a failed
+    step leaves them as they were). Returns ``(next step, status)``: :data:`RUN_CONVERGED`,
     :data:`RUN_STEP_FAILED` (that step is for the caller to subdivide) or :data:`RUN_BELOW_ANCHOR`
     (the level just recorded has a node below the anchor and ``stop_below_anchor``).
     """
@@ -143,10 +155,16 @@ def _run_recorded(spec: SolverSpec, work: tuple, history: tuple, state: Array, t
         gap[0], gap[1] = ct_x - x[top], ct_z - z[top]
         gap[2] = max(gap[2], math.hypot(gap[0], gap[1]))
         correction[0], correction[1] = gap[0] / correction_time, gap[1] / correction_time
+        saved = (c[C_DS], c[C_DS_OLD], c[C_REEL_OLD], c[C_REEL_NEW])
+        if reel_lengths.size > 0:
+            reel_to(c, reel_lengths[k], reel_speeds[k])
+        else:
+            hold_length(c)
         converged, taken, _ = advance_level(spec, work, history, state, t_old, t_new, correction, wind,
                                               same_wind or k > first)
         iterations[0] += taken
         if not converged:
+            c[C_DS], c[C_DS_OLD], c[C_REEL_OLD], c[C_REEL_NEW] = saved  # as before the step
             return k, RUN_STEP_FAILED
         time[0] = t_new
         row = rows[k + 1 - row_offset]
@@ -333,7 +351,8 @@ class CoupledSystem:
         self.stats = self._solver.stats
         self._positions_x, self._positions_z = np.zeros(self.props.nodes), np.zeros(self.props.nodes)
         # constants and scratch of the per-step compiled calls, made once (they run after every node step)
-        self._cable_constants, self._hull_constants = self.props.constants(), self.model.constants()
+        # (the solver's own tether constants: with a winch their spacing follows the deployed length)
+        self._cable_constants, self._hull_constants = self._solver.spec.cable, self.model.constants()
         self._wind_points, self._wind_values = np.zeros((2, 2)), np.zeros((2, 2))
         self._terms = np.zeros((4, self.props.nodes))
         self.reset()
@@ -355,7 +374,7 @@ class CoupledSystem:
         """Back to the trimmed state, at ``start_time`` (s; default 0)."""
         self.time = float(start_time)
         self._state = np.concatenate((self.trim.tether.Y.ravel(), self.trim.hull_state))  # the flat level [Y, X]
-        self._solver.forget()  # the predictor must not extrapolate across a reset
+        self._solver.set_length(self.props.length)  # the trimmed length, at rest; forgets the predictor's history
         self.top_gap = np.zeros(2)
         self.top_gap_max = 0.0
 
@@ -415,9 +434,21 @@ class CoupledSystem:
         return np.array([float(wx[0]), float(wz[0])]), rho
 
     # -- stepping -----------------------------------------------------------------------------
-    def step(self, dt: float | None = None, row: Array | None = None) -> None:
+    @property
+    def length(self) -> float:
+        """Deployed unstretched tether length (m) now."""
+        return self._solver.length
+
+    @property
+    def reel_speed(self) -> float:
+        """The winch's reel speed (m/s, + pays out) now."""
+        return self._solver.reel_speed
+
+    def step(self, dt: float | None = None, row: Array | None = None, reel: tuple[float, float] | None = None) -> None:
         """Advance by ``dt`` (default ``sim.dt``), halving on failure up to ``sim.max_subdivisions``;
         with ``row`` (a row of :data:`RECORD_COLUMNS`), record the new level in it (:meth:`record`).
+        ``reel``: the winch's deployed length (m) and reel speed (m/s) at the end of the step (None: the
+        length stays); between the two ends the speed is linear in time (:class:`~tether_sim.step.ReelSegment`).
 
         The step itself is :func:`tether_sim.step.advance_level` (compiled), called here directly; only
         a step that does not converge at once goes through the Python subdivision
@@ -431,6 +462,13 @@ class CoupledSystem:
         kernel = self.wind.kernel()
         solver = self._solver
         t_old, t_new = self.time, self.time + dt
+        segment = None
+        snapshot = solver.reel_snapshot()
+        if reel is not None:
+            segment = ReelSegment(t_old, solver.length, solver.reel_speed, t_new, float(reel[0]), float(reel[1]))
+            solver.reel_to(segment.length_new, segment.speed_new)
+        else:
+            hold_length(solver.spec.cable)
         converged, iterations, worst = advance_level(
             solver.spec, solver.work, solver.history, self._state, t_old, t_new, correction, kernel,
             solver.same_wind(kernel),
@@ -439,7 +477,8 @@ class CoupledSystem:
         if converged:
             self.time = t_new
         else:  # nothing changed (advance_level's contract): what advance_subdivided does after a failed leaf
-            self._subdivide(StepFailureError(t_new, int(worst)), t_old, t_new, correction, kernel)
+            solver.restore_reel(snapshot)
+            self._subdivide(StepFailureError(t_new, int(worst)), t_old, t_new, correction, kernel, segment)
         self.stats.steps += 1
         if row is not None:
             self.record(row)
@@ -451,19 +490,19 @@ class CoupledSystem:
         X = self._state[self._n_cable :]
         ct_x, ct_z, _, _ = confluence_point_at(self._hull_constants, X)
         x, z = self._positions_x, self._positions_z
-        positions_into(self.Y, self.props.ds, x, z)
+        positions_into(self.Y, self._cable_constants[C_DS], x, z)
         self.top_gap = np.array((ct_x - x[-1], ct_z - z[-1]))
         self.top_gap_max = max(self.top_gap_max, float(np.hypot(*self.top_gap)))
         return self.top_gap / self.sim.position_correction_time
 
     def _subdivide(self, failure: StepFailureError, t_old: float, t_new: float, correction: Array,
-                   kernel: WindKernel) -> None:
+                   kernel: WindKernel, reel: ReelSegment | None = None) -> None:
         """The whole step failed (``failure``): its halves, each subdivided in turn up to ``sim.max_subdivisions``
         deep in all; restores the state and raises :class:`CoupledSolverError` if that fails."""
-        saved = (self._state.copy(), self.time, self._solver.saved_history())
+        saved = (self._state.copy(), self.time, self._solver.saved_history(), self._solver.reel_snapshot())
 
         def leaf(a: float, b: float) -> None:
-            self._solver.advance(self._state, a, b, correction, kernel)
+            self._solver.advance(self._state, a, b, correction, kernel, reel)
             self.time = b
 
         try:
@@ -476,14 +515,18 @@ class CoupledSystem:
         except StepFailureError as failed:
             self._state[:], self.time = saved[0], saved[1]
             self._solver.restore_history(saved[2])
+            self._solver.restore_reel(saved[3])
             n = self._n_cable
             where = f"tether node {failed.index // 4}" if failed.index < n else f"hull state {failed.index - n}"
             raise CoupledSolverError("coupled Newton iteration did not converge", failed.time_s, where) from None
 
     def run_recorded(self, step_ends: Array, rows: Array, first: int = 0, last: int | None = None,
-                     stop_below_anchor: bool = False, row_offset: int = 0) -> tuple[int, int]:
+                     stop_below_anchor: bool = False, row_offset: int = 0,
+                     reel: tuple[Array, Array] | None = None) -> tuple[int, int]:
         """Take steps ``first .. last - 1`` (to ``step_ends[k]``, s), recording level k+1 in ``rows[k+1-row_offset]``.
 
+        ``reel``: the winch's deployed lengths (m) and reel speeds (m/s) at every ``step_ends[k]`` (None:
+        the length stays).
         The same steps as :meth:`step` (a step that does not converge at once is subdivided there),
         taken in compiled code; ``rows`` has a row of :data:`RECORD_COLUMNS` for each level taken
         (``row_offset`` lets a run recorded chunk by chunk reuse one buffer). Returns
@@ -497,6 +540,8 @@ class CoupledSystem:
         gap = np.array([*self.top_gap, self.top_gap_max])
         iterations = np.zeros(1, dtype=np.int64)
         x, z, correction = self._positions_x, self._positions_z, np.zeros(2)
+        reel_lengths, reel_speeds = (np.zeros(0), np.zeros(0)) if reel is None else (
+            np.ascontiguousarray(reel[0], dtype=float), np.ascontiguousarray(reel[1], dtype=float))
         k = first
         status = RUN_CONVERGED
         while k < last:
@@ -504,7 +549,7 @@ class CoupledSystem:
             k, status = _run_recorded(
                 solver.spec, solver.work, solver.history, self._state, time_now, step_ends, k, last,
                 self.sim.position_correction_time, kernel, x, z, correction, gap, rows, row_offset,
-                stop_below_anchor, iterations, solver.same_wind(kernel),
+                stop_below_anchor, iterations, solver.same_wind(kernel), reel_lengths, reel_speeds,
             )
             self.stats.newton_iterations += int(iterations[0])
             iterations[0] = 0
@@ -513,7 +558,8 @@ class CoupledSystem:
             self.top_gap, self.top_gap_max = gap[:2].copy(), float(gap[2])
             if status != RUN_STEP_FAILED:
                 break
-            self.step(float(step_ends[k]) - self.time)  # subdivides, or raises CoupledSolverError
+            self.step(float(step_ends[k]) - self.time,  # subdivides, or raises CoupledSolverError
+                      reel=None if reel is None else (float(reel_lengths[k]), float(reel_speeds[k])))
             self.record(rows[k + 1 - row_offset])
             time_now[0] = self.time
             gap[:2], gap[2] = self.top_gap, self.top_gap_max
@@ -526,7 +572,7 @@ class CoupledSystem:
 
     def record(self, row: Array) -> None:
         """The current level as one row of :data:`RECORD_COLUMNS`."""
-        record_level_into(self._state, self._n_cable, self.props.constants(), self.model.constants(), self.time,
+        record_level_into(self._state, self._n_cable, self._cable_constants, self._hull_constants, self.time,
                           self._positions_x, self._positions_z, row)
 
     # -- observation --------------------------------------------------------------------------
