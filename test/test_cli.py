@@ -196,3 +196,43 @@ def test_spectral_table3_scales_with_sigma_and_reports_unstable_winds(tmp_path) 
     assert by_key[(0.9, 32.5)]["tension_top_std_N"] is None and "NaN" not in (out / "spectral_table3.json").read_text()
     low_diff, high_diff = (summary[f"spread_per_sigma_diff_vs_published_pct_{end}"] for end in ("min", "max"))
     assert low_diff <= high_diff
+
+
+def test_winch_profile_run_writes_series_summary_figure_and_bag(tmp_path) -> None:
+    """A scripted haul-in of 20 s at 1 m/s (first-order drive, 0.5 m/s^2): the series has the length and the
+    reel speed, the summary the length hauled in, and the bag the suite's topics."""
+    profile = tmp_path / "profile.csv"
+    profile.write_text("t_s,speed_mps\n0,-1.0\n20,-1.0\n20.1,0\n")
+    out = tmp_path / "winch"
+    bag = tmp_path / "winch.mcap"
+    result = _run("winch", "--profile", str(profile), "--duration", "40", "--out", str(out), "--bag", str(bag))
+    assert result.returncode == 0, result.stderr
+    header = (out / "timeseries.csv").read_text().splitlines()[0].split(",")
+    assert "tether_length_m" in header and "reel_speed_mps" in header
+    summary = json.loads((out / "summary.json").read_text())
+    # the profile's area is 20.05 m; the drive's ramps and lag hold back as much at the start as they add after
+    # the command stops (they delay the speed history, they do not change its area), so the winch hauls in that,
+    # to within one step's travel at 1 m/s (0.1 m: the command is sampled at each step's start)
+    assert summary["paid_out_m"] == pytest.approx(-20.05, abs=0.1)
+    assert summary["tether_length_end_m"] == pytest.approx(980.0 + summary["paid_out_m"])
+    assert summary["reel_speed_min_mps"] == pytest.approx(-1.0, abs=1e-6) and summary["winch_brake_at_end"]
+    assert (out / "winch.png").stat().st_size > 10_000
+    assert bag.stat().st_size > 10_000 and "messages" in result.stdout
+
+
+@pytest.mark.parametrize(
+    ("text", "fragment"),
+    [
+        (None, "--profile {path}: No such file or directory"),
+        ("t_s,speed_mps\n0,0\n0,1\n", "--profile: winch profile row 2: time 0.0 s after 0.0 s"),
+        ("t,v\n0,0\n", "expected a CSV with the columns t_s and speed_mps"),
+    ],
+)
+def test_winch_refuses_a_bad_profile_with_one_line(tmp_path, text: str | None, fragment: str) -> None:
+    path = tmp_path / "profile.csv"
+    if text is not None:
+        path.write_text(text)
+    result = _run("winch", "--profile", str(path), "--duration", "10", "--out", str(tmp_path / "out"))
+    assert result.returncode == 2, result.stderr
+    assert fragment.format(path=path) in result.stderr.splitlines()[-1]
+    assert "Traceback" not in result.stderr

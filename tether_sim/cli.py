@@ -248,6 +248,28 @@ def _add_study_commands(commands: Any) -> None:
     _add_common(figures)
     figures.set_defaults(handler=_cmd_figures)
 
+    winch = commands.add_parser(
+        "winch",
+        help="a scripted winch run from trim: reel speed against time from a CSV (t_s, speed_mps)",
+        description=(
+            "Run the coupled model from trim with the winch driven by the profile FILE (CSV with the columns t_s "
+            "and speed_mps: the commanded reel speed in m/s, + pays out, linear between rows, held before the first "
+            "and after the last), within the winch's limits (section winch). Writes DIR/timeseries.csv (with "
+            "tether_length_m and reel_speed_mps), DIR/summary.json and DIR/winch.png; --bag also writes the suite's "
+            "topics."
+        ),
+    )
+    winch.add_argument("--profile", metavar="FILE", required=True, help="the reel-speed profile (CSV: t_s,speed_mps)")
+    winch.add_argument("--wind", type=_finite, metavar="U", help="mean wind (m/s); default: wind.speed")
+    winch.add_argument("--sigma", type=_finite, metavar="S",
+                       help="von Karman turbulence of this intensity (m/s); default: a steady wind")
+    winch.add_argument("--duration", type=_finite, metavar="T", required=True, help="run length (s)")
+    winch.add_argument("--out", metavar="DIR", required=True, help="output directory (created)")
+    _add_record_interval(winch)
+    winch.add_argument("--bag", metavar="FILE", help="also write the suite's topics to this MCAP bag (no ROS needed)")
+    _add_common(winch)
+    winch.set_defaults(handler=_cmd_winch)
+
     sweep = commands.add_parser(
         "sweep",
         help="turbulence runs over conditions x seeds from a spec file; per-run statistics and the Gumbel design load",
@@ -394,6 +416,38 @@ def _cmd_discrete(args: argparse.Namespace) -> dict[str, Any]:
     _write_csv(out / "timeseries.csv", result)
     _write_json(out / "summary.json", result.summary)
     plot_discrete(result, out / "fig2.png")
+    if args.bag:
+        result.summary["bag"] = _write_bag(args.bag, recorded, params)
+    return result.summary
+
+
+def _cmd_winch(args: argparse.Namespace) -> dict[str, Any]:
+    from .plots import plot_winch
+    from .studies import run_winch, turbulence_params
+    from .winch import WinchProfile
+
+    base = _study_params(args, wind="wind.speed")
+    if not 0.0 < args.duration <= 1.0e6:
+        raise UsageError(f"--duration {args.duration:g}: expected a number of seconds in (0, 1e6]")
+    try:
+        profile = WinchProfile.from_csv(args.profile)
+    except OSError as exc:
+        raise UsageError(f"--profile {args.profile}: {exc.strerror}") from None
+    except ValueError as exc:
+        raise UsageError(f"--profile: {exc}") from None
+    kind, params = "steady", base
+    if args.sigma is not None:
+        kind = "turbulence"
+        params = turbulence_params(base, base.wind.speed, args.sigma, max(args.duration, 1.0), base.turbulence.seed)
+    out = _out_dir(args.out)
+    recorded: list[Any] = []
+    sink = recorded.append if args.bag else None
+    with fraction_bar("winch", args.duration) as bar:
+        result = run_winch(params, profile, args.duration, kind, progress=bar, telemetry_sink=sink,
+                           record_every=_record_every(args, params))
+    _write_csv(out / "timeseries.csv", result)
+    _write_json(out / "summary.json", result.summary)
+    plot_winch(result, out / "winch.png")
     if args.bag:
         result.summary["bag"] = _write_bag(args.bag, recorded, params)
     return result.summary

@@ -40,7 +40,7 @@ from functools import cached_property
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .cable import EPS, constitutive, node_positions
+from .cable import EPS, constitutive
 from .params import Params
 from .system import CoupledSystem, TrimState
 from .wind import MeanWind, VonKarmanSpectrum, WindKernel, harmonic_band, kernel_of, sample_wind
@@ -219,7 +219,7 @@ def linearise(params: Params, *, relative_step: float = 1e-6, gust_inputs: bool 
         columns.append((step_from(plus) - step_from(minus)) / (2.0 * h))
     transition = np.column_stack(columns)
     system.reset()  # positions and delays at trim, not at the last perturbed step
-    x_nodes, _ = node_positions(system.Y, system.props)
+    x_nodes, _ = system.node_positions()
     x_hull = float(system.X[0])
     targets: list[int | None] = [None]
     if gust_inputs and params.wind.gusts_on_tether:

@@ -17,6 +17,37 @@ from scipy.signal import welch
 from .studies import TABLE3_PUBLISHED, RunResult
 
 
+def plot_winch(result: RunResult, path: Path, title: str = "") -> None:
+    """A winch run: deployed length, reel speed, the tensions at both ends, the hull's altitude and pitch."""
+    c = result.columns
+    t = c["t_s"]
+    fig, axes = plt.subplots(3, 2, figsize=(11, 9), sharex=True)
+    axes[0, 0].plot(t, c["tether_length_m"], color="C0")
+    axes[0, 0].set_ylabel("deployed length (m, unstretched)")
+    axes[0, 1].plot(t, c["reel_speed_mps"], color="C1")
+    axes[0, 1].set_ylabel("reel speed (m/s, + pays out)")
+    axes[1, 0].plot(t, c["tension_top_N"], color="C0", label="at the hull")
+    axes[1, 0].plot(t, c["tension_ground_N"], color="C1", label="at the drum")
+    axes[1, 0].set_ylabel("tether tension (N)")
+    axes[1, 0].legend(fontsize=8)
+    axes[1, 1].plot(t, c["z_m"], color="C2")
+    axes[1, 1].set_ylabel("hull altitude (m)")
+    axes[2, 0].plot(t, c["pitch_deg"], color="C3", label="pitch")
+    axes[2, 0].plot(t, c["alpha_deg"], color="C4", ls="--", label="angle of attack")
+    axes[2, 0].set_ylabel("angle (deg)")
+    axes[2, 0].legend(fontsize=8)
+    axes[2, 0].set_xlabel("time (s)")
+    axes[2, 1].plot(t, c["x_m"], color="C5")
+    axes[2, 1].set_ylabel("hull downwind position (m)")
+    axes[2, 1].set_xlabel("time (s)")
+    for a in axes.flat:
+        a.grid(alpha=0.3)
+    fig.suptitle(title or "Scripted winch run")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
 def plot_discrete(result: RunResult, path: Path, title: str = "") -> None:
     """The quantities of the note's Fig. 2: velocities, pitch rate and angle, tether reaction, positions."""
     c = result.columns

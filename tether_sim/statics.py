@@ -560,8 +560,9 @@ def elastic_catenary(props: CableProperties, X: float, Z: float) -> Catenary:
     V0 = H0 * slope - 0.5 * w * L
     best = None
     for scale in (1.0, 0.3, 3.0, 0.1, 10.0, 0.03, 30.0):
-        solution, converged = _root_2(miss, np.array([math.log(H0 * scale), V0 * scale]), xtol=1e-14)
-        if converged and np.max(np.abs(miss(solution))) < 1e-12:
+        solution, _ = _root_2(miss, np.array([math.log(H0 * scale), V0 * scale]), xtol=1e-14)
+        # the miss decides: at a root to round-off the line search may stop before the update test is met
+        if np.max(np.abs(miss(solution))) < 1e-12:
             best = solution
             break
     if best is None:

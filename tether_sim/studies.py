@@ -15,7 +15,6 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from .cable import node_positions
 from .linear import spectral_tension
 from .note import note_data
 from .parallel import run_tasks
@@ -24,6 +23,7 @@ from .simulation import GroundClearanceError, Simulation
 from .statics import StaticsError
 from .system import CoupledSolverError, CoupledSystem, TrimError
 from .telemetry import Telemetry
+from .winch import WinchProfile
 from .wind import WindField
 
 Array = NDArray[np.float64]
@@ -135,7 +135,7 @@ def run_discrete(
         **_extremes(simulation),
         **_solver_summary(system, started),
     }
-    x, z = node_positions(system.Y, system.props)
+    x, z = system.node_positions()
     return RunResult(columns, summary, np.column_stack((x, z)))
 
 
@@ -210,7 +210,55 @@ def run_turbulence(
         **_extremes(simulation),
         **_solver_summary(system, started),
     }
-    x, z = node_positions(system.Y, system.props)
+    x, z = system.node_positions()
+    return RunResult(columns, summary, np.column_stack((x, z)))
+
+
+def run_winch(
+    params: Params,
+    profile: WinchProfile,
+    duration: float,
+    kind: str = "steady",
+    progress: Callable[[float], None] | None = None,
+    telemetry_sink: Callable[[Telemetry], None] | None = None,
+    record_every: int = 1,
+) -> RunResult:
+    """A scripted winch run from trim: the reel-speed ``profile`` (m/s against s) drives the winch (limits,
+    drive and brake of ``params.winch``) in the wind of ``kind`` ('steady' or 'turbulence'), for ``duration`` s.
+
+    The summary adds to the usual extremes the deployed length at the start, end and its range, the reel
+    speed's range, the length paid out (negative: hauled in) and the winch's state at the end.
+    """
+    simulation = Simulation(params, kind=kind)
+    system = simulation.system
+    started = time.perf_counter()
+    columns = simulation.run(duration, 0.0, progress, telemetry_sink, record_every, winch_profile=profile)
+    stats = simulation.statistics
+    top, ground = stats["tension_top_N"], stats["tension_ground_N"]
+    winch = simulation.winch.state
+    summary = {
+        **_trim_summary(system),
+        "wind_mps": params.wind.speed,
+        "wind_kind": kind,
+        "duration_s": duration,
+        "tether_length_start_m": params.tether.length,
+        "tether_length_end_m": winch.length_m,
+        "tether_length_min_m": stats["tether_length_m"].min,
+        "tether_length_max_m": stats["tether_length_m"].max,
+        "paid_out_m": winch.length_m - params.tether.length,
+        "reel_speed_min_mps": stats["reel_speed_mps"].min,
+        "reel_speed_max_mps": stats["reel_speed_mps"].max,
+        "winch_brake_at_end": winch.brake,
+        "winch_limit_at_end": winch.limit or "none",
+        "tension_top_max_N": top.max,
+        "time_of_tension_top_max_s": top.time_of_max,
+        "tension_top_min_N": top.min,
+        "tension_ground_max_N": ground.max,
+        "tension_ground_min_N": ground.min,
+        **_extremes(simulation),
+        **_solver_summary(system, started),
+    }
+    x, z = system.node_positions()
     return RunResult(columns, summary, np.column_stack((x, z)))
 
 

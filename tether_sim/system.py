@@ -444,6 +444,12 @@ class CoupledSystem:
         """The winch's reel speed (m/s, + pays out) now."""
         return self._solver.reel_speed
 
+    def node_positions(self) -> tuple[Array, Array]:
+        """The tether's node positions now (m, ground frame, anchor first), at the current deployed length."""
+        x, z = np.empty(self.props.nodes), np.empty(self.props.nodes)
+        positions_into(self.Y, self._cable_constants[C_DS], x, z)
+        return x, z
+
     def step(self, dt: float | None = None, row: Array | None = None, reel: tuple[float, float] | None = None) -> None:
         """Advance by ``dt`` (default ``sim.dt``), halving on failure up to ``sim.max_subdivisions``;
         with ``row`` (a row of :data:`RECORD_COLUMNS`), record the new level in it (:meth:`record`).

@@ -193,11 +193,13 @@ class WinchProfile:
             raise ValueError(f"winch profile: expected matching time and speed columns, got {t.shape} and {v.shape}")
         bad = np.flatnonzero(~np.isfinite(t) | ~np.isfinite(v))
         if bad.size:
-            raise ValueError(f"winch profile row {bad[0] + 1}: time {t[bad[0]]!r} s, speed {v[bad[0]]!r} m/s: "
+            row = bad[0]
+            raise ValueError(f"winch profile row {row + 1}: time {float(t[row])!r} s, speed {float(v[row])!r} m/s: "
                              "expected finite numbers")
         back = np.flatnonzero(np.diff(t) <= 0.0)
         if back.size:
-            raise ValueError(f"winch profile row {back[0] + 2}: time {t[back[0] + 1]!r} s after {t[back[0]]!r} s: "
+            raise ValueError(f"winch profile row {back[0] + 2}: time {float(t[back[0] + 1])!r} s after "
+                             f"{float(t[back[0]])!r} s: "
                              "expected strictly increasing times")
         object.__setattr__(self, "times_s", t)
         object.__setattr__(self, "speeds_mps", v)
