@@ -5,7 +5,7 @@ from __future__ import annotations
 import threading
 import time
 
-from tether_sim_ros.timing import RealTimeLoop, RealTimePacer
+from tether_sim_ros.timing import SLOT_ROUNDOFF, RealTimeLoop, RealTimePacer
 
 
 def test_pacer_counts_due_steps_and_slips_instead_of_bursting():
@@ -16,6 +16,23 @@ def test_pacer_counts_due_steps_and_slips_instead_of_bursting():
     pacer.record(0.001, now=100.1)
     assert pacer.due(now=101.0) == 3  # 9 due, 3 taken at once, the schedule moves by the other 6
     assert pacer.slips == 1 and abs(pacer.slipped_s - 0.6) < 1e-9
+
+
+def test_pacer_books_start_lateness_on_time_share_and_real_time_factor():
+    """Three steps of 0.1 s: on time (1 ms late), late (20 ms: beyond the 5 ms window), on time; the real-time
+    factor is simulated over wall time since the start (0.3 s in 0.32 s)."""
+    pacer = RealTimePacer(dt=0.1, max_catchup=3)
+    pacer.start(now=50.0)
+    assert pacer.due(now=50.0999) == 0  # a hair before its slot: not yet
+    for slot, late in ((50.1, 0.001), (50.2, 0.020), (50.3, 0.002)):
+        assert pacer.due(now=slot + late) == 1
+        pacer.record(0.004, now=slot + late + 0.004, started=slot + late)
+    summary = pacer.summary()
+    assert pacer.on_time == 2 and pacer.early == 0
+    assert abs(pacer.start_late_max_s - 0.020) < 1e-9
+    assert summary["started_on_time_fraction"] == "0.66667"
+    assert abs(pacer.real_time_factor(now=50.32) - 0.3 / 0.32) < 1e-12
+    assert summary["steps_started_early"] == "0"
 
 
 def test_loop_takes_each_step_when_due_and_sleeps_in_between():
@@ -50,5 +67,7 @@ def test_loop_takes_each_step_when_due_and_sleeps_in_between():
     for k, when in enumerate(taken, start=1):
         # never before its time, so never a burst ahead of the schedule (a thread that starts late on a
         # loaded machine may catch up on a few steps at once: that is the pacer's max_catchup, not a fault)
-        assert when >= pacer.t0 + k * pacer.dt - 1e-3
+        # simulated time never runs ahead of the wall clock (but for the slot time's float round-off)
+        assert when >= pacer.t0 + k * pacer.dt - SLOT_ROUNDOFF * pacer.dt
+    assert pacer.early == 0
     assert len(woken) >= 10 and woken == sorted(woken)  # woken for the steps, before each batch

@@ -1,10 +1,13 @@
 """Real-time pacing of a fixed-step simulation, with the overrun bookkeeping it reports.
 
-Step ``k`` (to simulated time ``k dt``) is due when the wall clock reaches ``t0 + k dt``; its
-*latency* is how much later its outputs were ready. A step whose latency exceeds one ``dt`` is an
-*overrun* (a deadline missed by a whole step). When the simulation falls more than
-``max_catchup`` steps behind, the schedule itself is moved (a *slip*): the simulator never bursts
-through a backlog, so its outputs stay close to the wall clock. No ROS import.
+Step ``k`` (to simulated time ``k dt``) is due when the wall clock reaches ``t0 + k dt`` (its *slot*),
+and is never taken before: simulated time never runs ahead of the wall clock. Its *start lateness*
+is how late after its slot it began, its *latency* how much later its outputs were ready. A step whose
+latency exceeds one ``dt`` is an *overrun* (a deadline missed by a whole step). When the simulation
+falls more than ``max_catchup`` steps behind, the schedule itself is moved (a *slip*): the simulator
+never bursts through a backlog, so its outputs stay close to the wall clock. The *real-time factor*
+is the simulated time advanced over the wall time elapsed since :meth:`RealTimePacer.start`
+(1 when every step is on time; below 1 after slips). No ROS import.
 """
 
 from __future__ import annotations
@@ -15,7 +18,14 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass
 
-__all__ = ["RealTimeLoop", "RealTimePacer"]
+__all__ = ["ON_TIME_S", "SLOT_ROUNDOFF", "RealTimeLoop", "RealTimePacer"]
+
+SLOT_ROUNDOFF = 1.0e-9
+"""Fraction of a step by which ``now - t0`` may fall short of a slot and still reach it: the round-off of
+``t0 + k dt`` in floating point (``(100.1 - 100.0) / 0.1`` is 0.99999999999994)."""
+
+ON_TIME_S = 0.005
+"""A step that starts within this (s) of its slot is on time (the share of such steps is reported)."""
 
 
 @dataclass
@@ -33,10 +43,16 @@ class RealTimePacer:
     latency_sum_s: float = 0.0
     compute_max_s: float = 0.0
     compute_sum_s: float = 0.0
+    on_time: int = 0  # steps that started within ON_TIME_S of their slot
+    start_late_max_s: float = 0.0
+    early: int = 0  # steps started before their slot: none, by construction (checked, reported)
+    started_at: float | None = None  # monotonic time (s) of start(), for the real-time factor
+    last_record_s: float | None = None  # monotonic time (s) the last step ended
 
     def start(self, now: float | None = None) -> None:
         """Step 0 is now."""
         self.t0 = time.monotonic() if now is None else now
+        self.started_at = self.t0
         self.steps = 0
 
     def due(self, now: float | None = None) -> int:
@@ -44,8 +60,9 @@ class RealTimePacer:
         if self.t0 is None:
             return 0
         now = time.monotonic() if now is None else now
-        # a tick may come a hair before its step time (timer phase vs t0): 2 % of a step early is on time
-        wanted = math.floor((now - self.t0) / self.dt + 0.02) - self.steps
+        # only the steps whose slot has come: simulated time never runs ahead of the wall clock (by more than the
+        # round-off of the slot's time, a billionth of a step)
+        wanted = math.floor((now - self.t0) / self.dt + SLOT_ROUNDOFF) - self.steps
         if wanted > self.max_catchup:
             skipped = wanted - self.max_catchup
             self.t0 += skipped * self.dt
@@ -54,12 +71,21 @@ class RealTimePacer:
             wanted = self.max_catchup
         return max(0, wanted)
 
-    def record(self, compute_s: float, now: float | None = None) -> float:
-        """Book one step just finished (it took ``compute_s``); returns its latency (s)."""
+    def record(self, compute_s: float, now: float | None = None, started: float | None = None) -> float:
+        """Book one step just finished (it took ``compute_s``, and began at ``started``, monotonic s: default
+        ``now - compute_s``); returns its latency (s)."""
         now = time.monotonic() if now is None else now
+        started = now - compute_s if started is None else started
         self.steps += 1
-        latency = now - (self.t0 or now) - self.steps * self.dt
-        latency = max(0.0, latency)
+        slot = (self.t0 or now) + self.steps * self.dt
+        lateness = started - slot
+        if lateness < -SLOT_ROUNDOFF * self.dt:
+            self.early += 1
+        if lateness <= ON_TIME_S:
+            self.on_time += 1
+        self.start_late_max_s = max(self.start_late_max_s, lateness)
+        self.last_record_s = now
+        latency = max(0.0, now - slot)
         self.latency_max_s = max(self.latency_max_s, latency)
         self.latency_sum_s += latency
         self.compute_max_s = max(self.compute_max_s, compute_s)
@@ -68,11 +94,23 @@ class RealTimePacer:
             self.overruns += 1
         return latency
 
+    def real_time_factor(self, now: float | None = None) -> float:
+        """Simulated time advanced over wall time elapsed since :meth:`start` (0 before the first step)."""
+        now = time.monotonic() if now is None else now
+        if self.started_at is None or now <= self.started_at:
+            return 0.0
+        return self.steps * self.dt / (now - self.started_at)
+
     def summary(self) -> dict[str, str]:
         """The figures for /diagnostics (strings)."""
         n = max(1, self.steps)
         return {
             "steps": str(self.steps),
+            "real_time_factor": f"{self.real_time_factor():.4f}",
+            "started_on_time_fraction": f"{self.on_time / n:.5f}",
+            "on_time_window_ms": f"{1e3 * ON_TIME_S:g}",
+            "start_late_max_ms": f"{1e3 * self.start_late_max_s:.2f}",
+            "steps_started_early": str(self.early),
             "overruns": str(self.overruns),
             "overrun_fraction": f"{self.overruns / n:.4f}",
             "latency_mean_ms": f"{1e3 * self.latency_sum_s / n:.2f}",
@@ -133,7 +171,8 @@ class RealTimeLoop:
                         started = time.monotonic()
                         if not self._take_step():
                             break
-                        pacer.record(time.monotonic() - started)
+                        finished = time.monotonic()
+                        pacer.record(finished - started, finished, started)
                     self._after()
                     pause = (pacer.t0 or 0.0) + (pacer.steps + 1) * pacer.dt - time.monotonic()
             self._woken.wait(timeout=min(max(pause, 0.0), 0.5))
