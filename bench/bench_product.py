@@ -495,6 +495,121 @@ def fig_node_cpu(args: argparse.Namespace) -> dict[str, Any]:
     }
 
 
+def winch_values(msg: Any) -> dict[str, str]:
+    """The key/value pairs of the ``aerostat_node: winch`` status (empty if absent)."""
+    for status in msg.status:
+        if status.name.endswith("winch"):
+            return {kv.key: kv.value for kv in status.values} | {"_message": status.message}
+    return {}
+
+
+def fig_realtime_winch(args: argparse.Namespace) -> dict[str, Any]:
+    """The simulator node in real time at 50 Hz (``sim.dt`` 0.02 s) with a winch controller's commands, over
+    ``--realtime-window`` wall seconds (default 600): the share of steps that start within 5 ms of their slot
+    (the node's own bookkeeping, ``tether_sim_ros.timing``, differenced over the window), overruns and slips,
+    and the command-to-state latency measured here: a command flips between +-0.3 m/s every 2 s (ideal drive,
+    0.5 m/s^2: the reel speed moves by 0.01 m/s in the first step that applies it), published at a wall time
+    T; the latency is the wall time from T to the arrival of the first ``/winch/state`` whose velocity has
+    moved towards the new command (the step that applied it, published and delivered).
+    """
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import Float64
+
+    window, settle = args.realtime_window, args.node_settle
+    flip_every, speed = 2.0, 0.3
+    with ros_domain() as (domain, env), tempfile.TemporaryDirectory(prefix="bench_rt_") as tmp:
+        listener = Listener(domain)
+        listener.subscribe("/diagnostics", msg_type("/diagnostics"), keep=True)
+        listener.subscribe("/winch/state", JointState, keep=True)
+        publisher = listener.node.create_publisher(Float64, "/winch/command", 10)
+        logs = {name: open(Path(tmp) / f"{name}.log", "wb") for name in ("gust_node", "aerostat_node")}
+        load_before = load()
+        gust = subprocess.Popen(
+            [str(BIN / "gust_node"), "--ros-args", "-p", "model:=turbulence", "-p", "sim.dt:=0.02"],
+            stdout=logs["gust_node"], stderr=subprocess.STDOUT, env=env,
+        )
+        node = subprocess.Popen(
+            [str(BIN / "aerostat_node"), "--ros-args", "-p", "mode:=realtime", "-p", "sim.dt:=0.02",
+             "-p", "winch.drive:=ideal"],
+            stdout=logs["aerostat_node"], stderr=subprocess.STDOUT, env=env,
+        )
+        flips: list[tuple[float, float]] = []  # (wall time published, command)
+        try:
+            if not listener.wait_for(lambda: "/winch/state" in listener.first, 60.0):
+                raise RuntimeError("no /winch/state within 60 s")
+            listener.wait_for(lambda: False, settle)
+            with listener.lock:
+                diag0 = simulator_values(listener.last["/diagnostics"]) if "/diagnostics" in listener.last else {}
+            t0 = time.monotonic()
+            node0 = cpu_s(node.pid)
+            command, next_flip = speed, t0
+            while time.monotonic() - t0 < window and node.poll() is None:
+                now = time.monotonic()
+                if now >= next_flip:
+                    command = -command if flips else speed
+                    publisher.publish(Float64(data=command))
+                    flips.append((time.monotonic(), command))
+                    next_flip += flip_every
+                else:  # the same command again at 10 Hz, as a controller would (inside the 1 s timeout)
+                    publisher.publish(Float64(data=command))
+                listener.wait_for(lambda: False, min(0.1, max(0.0, next_flip - time.monotonic())))
+            t1 = time.monotonic()
+            node1 = cpu_s(node.pid)
+            listener.wait_for(lambda: False, 1.5)  # the last diagnostics of the window (1 Hz)
+            with listener.lock:
+                diag1 = simulator_values(listener.last["/diagnostics"])
+                winch1 = winch_values(listener.last["/diagnostics"])
+                states = list(listener.history.get("/winch/state", []))
+        finally:
+            status = {"aerostat_node": stop(node), "gust_node": stop(gust)}
+            listener.close()
+            for f in logs.values():
+                f.close()
+        log_tail = tail((Path(tmp) / "aerostat_node.log").read_text(errors="replace"), 5)
+    latencies = []
+    arrivals = [(t, float(m.velocity[0])) for t, m in states]
+    for published, target in flips:
+        before = [v for t, v in arrivals if t <= published]
+        if not before:
+            continue
+        v_then = before[-1]
+        if v_then == target:
+            continue
+        for t, v in arrivals:
+            if t > published and (v - v_then) * (target - v_then) > 0.0:
+                latencies.append(t - published)
+                break
+    steps = int(diag1.get("steps", 0)) - int(diag0.get("steps", 0))
+    on_time = int(diag1.get("steps_started_on_time", 0)) - int(diag0.get("steps_started_on_time", 0))
+    lat = sorted(1e3 * x for x in latencies)
+    return {
+        "command": "aerostat_node --ros-args -p mode:=realtime -p sim.dt:=0.02 -p winch.drive:=ideal (+ gust_node "
+        "turbulence at 0.02 s, + /winch/command at 10 Hz flipping +-0.3 m/s every 2 s from the bench process)",
+        "window_s": round(t1 - t0, 1),
+        "steps_in_window": steps,
+        "steps_started_within_5ms": on_time,
+        "share_started_within_5ms": round(on_time / steps, 5) if steps else None,
+        "target_share": 0.999,
+        "overruns_in_window": int(diag1.get("overruns", 0)) - int(diag0.get("overruns", 0)),
+        "slips_in_window": int(diag1.get("slips", 0)) - int(diag0.get("slips", 0)),
+        "steps_started_early": diag1.get("steps_started_early"),
+        "start_late_max_ms_whole_run": diag1.get("start_late_max_ms"),
+        "real_time_factor_whole_run": diag1.get("real_time_factor"),
+        "command_to_state_latency_ms": {
+            "flips": len(flips), "measured": len(lat),
+            "median": round(statistics.median(lat), 2) if lat else None,
+            "p99": round(lat[min(len(lat) - 1, int(0.99 * len(lat)))], 2) if lat else None,
+            "max": round(lat[-1], 2) if lat else None,
+        },
+        "aerostat_node_cpu_percent_of_one_core": round(100 * (node1 - node0) / (t1 - t0), 2),
+        "winch_diagnostics_at_end": winch1,
+        "exit_status_after_SIGINT": status,
+        "log_tail": log_tail,
+        "load_before": load_before,
+        "load_after": load(),
+    }
+
+
 def node_startup(env: dict[str, str], domain: int, cache: Path) -> dict[str, Any]:
     env = dict(env, NUMBA_CACHE_DIR=str(cache))
     listener = Listener(domain)
@@ -804,6 +919,7 @@ FIGURES: dict[str, Callable[[argparse.Namespace], dict[str, Any]]] = {
     "table3_note_trim": fig_table3_note_trim,
     "spectral_table3": fig_spectral_table3,
     "node_cpu": fig_node_cpu,
+    "realtime_winch": fig_realtime_winch,
     "startup": fig_startup,
     "offline_24h": fig_offline_24h,
     "suite_long": fig_suite_long,
@@ -823,6 +939,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         "--node-settle", type=float, default=5.0, help="node_cpu: seconds after the first pose before the window"
     )
     parser.add_argument("--warm-repeat", type=int, default=3, help="startup: warm runs after the cold one")
+    parser.add_argument("--realtime-window", type=float, default=600.0,
+                        help="realtime_winch: measured wall seconds (default 10 min)")
     parser.add_argument("--suite-budget", type=float, default=1500.0, help="suite_long: wall seconds for the long run")
     parser.add_argument(
         "--label", default="", help="suffix for the figure's key (e.g. '_rerun' for a second measurement)"

@@ -107,6 +107,7 @@ class RealTimePacer:
         return {
             "steps": str(self.steps),
             "real_time_factor": f"{self.real_time_factor():.4f}",
+            "steps_started_on_time": str(self.on_time),
             "started_on_time_fraction": f"{self.on_time / n:.5f}",
             "on_time_window_ms": f"{1e3 * ON_TIME_S:g}",
             "start_late_max_ms": f"{1e3 * self.start_late_max_s:.2f}",
