@@ -429,6 +429,33 @@ class Simulation:
         return {name: np.ascontiguousarray(values.get(name, r.get(name)), dtype=float) for name in TIMESERIES_COLUMNS}
 
 
+def winch_status(name: str, simulation: Simulation) -> DiagnosticStatus:
+    """The winch's status for ``/diagnostics`` (``name``: the node's): ``"<name>: winch"``.
+
+    WARN when the command timed out (no valid command for longer than ``winch.command_timeout``: the
+    winch decelerates to rest and brakes) or when it is held at a length limit while commanded towards
+    it; OK otherwise. The values are :meth:`Simulation.winch_diagnostics`.
+    """
+    winch = simulation.winch
+    state, p = winch.state, winch.params
+    if state.timed_out:
+        level = WARN
+        message = (f"command timed out (none valid for more than {p.command_timeout:g} s): "
+                   + (f"brake engaged at {state.length_m:.2f} m" if state.brake
+                      else f"decelerating, {state.speed_mps:+.3f} m/s"))
+    elif state.limit:
+        level = WARN
+        bound = p.max_length if state.limit == "max" else p.min_length
+        towards = "pay out" if state.limit == "max" else "haul in"
+        message = (f"held at the {state.limit} length limit ({bound:g} m), brake engaged, while commanded to "
+                   f"{towards} at {winch.commanded_mps:+.3f} m/s")
+    else:
+        level = OK
+        message = (f"brake engaged at {state.length_m:.2f} m" if state.brake
+                   else f"reeling at {state.speed_mps:+.3f} m/s (+ pays out), length {state.length_m:.2f} m")
+    return DiagnosticStatus(level, f"{name}: winch", message, values=simulation.winch_diagnostics())
+
+
 ANCHOR_WIND_MODELS = (*WIND_MODELS, "file")
 """What ``gust_node`` can publish: the parameter tree's wind models, or a recorded wind ('file')."""
 
@@ -571,7 +598,8 @@ class StreamedSimulation:
         self.initial_published = False
 
     def statuses(self, name: str, mode: str, pacing: dict[str, str] | None, overruns: int) -> list[DiagnosticStatus]:
-        """The simulator's and the wind input's statuses for ``/diagnostics`` (``name``: the node's)."""
+        """The simulator's, the wind input's and the winch's (:func:`winch_status`) statuses for
+        ``/diagnostics`` (``name``: the node's)."""
         values = {"mode": mode, **self.simulation.diagnostics()}
         if pacing is not None:
             values.update(pacing)
@@ -597,6 +625,7 @@ class StreamedSimulation:
                     "latest_sample_time_s": "none" if latest is None else f"{latest:.3f}",
                 },
             ),
+            winch_status(name, self.simulation),
         ]
 
 
@@ -611,5 +640,6 @@ __all__ = [
     "Simulation",
     "StreamedSimulation",
     "anchor_wind",
+    "winch_status",
     "with_triggered_gust",
 ]

@@ -24,7 +24,7 @@ from tether_sim.frames import ros_pose_twist
 from tether_sim.messages import BASE_FRAME, MAP_FRAME
 from tether_sim.telemetry import Telemetry
 
-__all__ = ["TELEMETRY_TOPICS", "TelemetryEncoder"]
+__all__ = ["TELEMETRY_TOPICS", "TelemetryEncoder", "decode_float64", "decode_vector3_stamped", "encode_joint_state"]
 
 TELEMETRY_TOPICS = (
     "aerostat/pose",
@@ -185,3 +185,49 @@ def decode_vector3_stamped(data: bytes) -> tuple[int, str, float, float, float] 
     frame_id = data[start : end - 1].decode("utf-8", errors="replace")
     x, y, z = _VECTOR[kind].unpack_from(data, offset)
     return sec * _NS + nanosec, frame_id, x, y, z
+
+
+_WINCH, _WINCH_LEN = _string("winch")
+
+
+def _joint_state() -> struct.Struct:
+    """sensor_msgs/JointState with an empty frame_id, one name ('winch') and one position, velocity and effort."""
+    header, offset = _header_format(0, 1)
+    parts = [header, f"{_pad(offset, 4)}I"]  # name: sequence<string> of one
+    offset += len(_pad(offset, 4)) + 4
+    parts.append(f"{_pad(offset, 4)}I{_WINCH_LEN}s")
+    offset += len(_pad(offset, 4)) + 4 + _WINCH_LEN
+    for _ in range(3):  # position, velocity, effort: sequence<double> of one each
+        parts.append(f"{_pad(offset, 4)}I")
+        offset += len(_pad(offset, 4)) + 4
+        doubles, offset = _doubles(offset, 1)
+        parts.append(doubles)
+    return struct.Struct("<4s" + "".join(parts))
+
+
+_JOINT_STATE = _joint_state()
+
+
+def encode_joint_state(time_ns: int, length_m: float, speed_mps: float, tension_N: float) -> bytes:
+    """The winch as sensor_msgs/JointState CDR bytes (equal to rclpy's serialization of the same message).
+
+    ``header.stamp`` = ``time_ns`` (ns), ``header.frame_id`` empty (a joint has no frame), ``name`` =
+    ['winch'], ``position`` = [deployed unstretched length, m], ``velocity`` = [reel speed, m/s, + pays
+    out], ``effort`` = [tension at the drum, N]. The values must be finite (the node checks them first).
+    """
+    sec, nanosec = divmod(int(time_ns), _NS)
+    return _JOINT_STATE.pack(_ENCAPSULATION, sec, nanosec, 1, b"\x00", 1, _WINCH_LEN, _WINCH,
+                             1, float(length_m), 1, float(speed_mps), 1, float(tension_N))
+
+
+_FLOAT64 = {1: struct.Struct("<d"), 0: struct.Struct(">d")}
+
+
+def decode_float64(data: bytes) -> float | None:
+    """std_msgs/Float64 CDR bytes -> its value; None if ``data`` is not plain CDR (the caller deserializes
+    it with rclpy instead). Raises ValueError if the bytes are too short to hold a float64."""
+    if len(data) < 4 or data[0] != 0 or data[1] not in _FLOAT64 or data[2:4] != b"\x00\x00":
+        return None
+    if len(data) < 12:
+        raise ValueError(f"a Float64 of {len(data)} bytes: expected 12")
+    return float(_FLOAT64[data[1]].unpack_from(data, 4)[0])
