@@ -16,13 +16,14 @@
        serializer) has no rosdep key: it comes from pip (requirements.txt, setup.py). -->
   <exec_depend>python3-mcap</exec_depend>
 
-  <!-- the nodes: gust_node, aerostat_node, recorder_node, replay_node -->
+  <!-- the nodes: gust_node, aerostat_node, recorder_node, replay_node, winch_controller -->
   <exec_depend>rclpy</exec_depend>
   <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>builtin_interfaces</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>nav_msgs</exec_depend>
+  <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>std_srvs</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>

@@ -20,6 +20,16 @@ executor runs the ``/wind`` callback, which takes the steps that sample complete
 Service ``~/reset`` (std_srvs/Trigger) returns to trim at time 0 (physics parameters changed at run
 time take effect there). Bad /wind messages are refused (the last good wind is kept); nothing
 non-finite is ever published; a failure is reported (log and /diagnostics ERROR) until ``~/reset``.
+
+The winch at the anchor (:mod:`tether_sim.winch`) takes reel-speed commands (m/s, + pays out) from
+``/winch/command`` (std_msgs/Float64) and, in ros2_control's topic-based convention, from the
+``velocity`` of the joint named ``winch`` in sensor_msgs/JointState on ``winch_joint_command_topic``.
+They are taken like ``/wind``: by the stepping thread before each step in real time, by the executor
+between steps in fast mode, so a command is applied at the next step boundary, stamped with the
+simulation time of that boundary (its ``command_timeout`` runs in simulation time). A command beyond
+``winch.max_speed`` is clipped, a non-finite one refused (the last valid one kept), each with a
+throttled warning. The winch's state goes out as sensor_msgs/JointState on ``/winch/state`` and
+``winch_joint_state_topic`` at the output rate, and as the status "aerostat_node: winch" on /diagnostics.
 """
 
 from __future__ import annotations
@@ -36,13 +46,14 @@ from geometry_msgs.msg import PoseStamped, TwistStamped, Vector3Stamped, WrenchS
 from nav_msgs.msg import Odometry, Path
 from rclpy.callback_groups import CallbackGroup
 from rclpy.event_handler import PublisherEventCallbacks
-from rclpy.exceptions import InvalidHandle
+from rclpy.exceptions import InvalidHandle, InvalidTopicNameException
 from rclpy.node import Node
 from rclpy.serialization import deserialize_message
 from rclpy.subscription import Subscription
 from rclpy.task import Future
 from rosgraph_msgs.msg import Clock
-from std_msgs.msg import Float64MultiArray
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64, Float64MultiArray
 from std_srvs.srv import Trigger
 
 from tether_sim.messages import (
@@ -61,9 +72,9 @@ from tether_sim.params import ParameterError
 from tether_sim.simulation import StreamedSimulation
 from tether_sim.system import TrimError
 from tether_sim.telemetry import Telemetry
-from tether_sim_ros.cdr import TelemetryEncoder, decode_vector3_stamped
+from tether_sim_ros.cdr import TelemetryEncoder, decode_float64, decode_vector3_stamped, encode_joint_state
 from tether_sim_ros.conversions import fill
-from tether_sim_ros.parameters import NodeParameter, ParameterSet
+from tether_sim_ros.parameters import NodeParameter, ParameterSet, StartupParameterError
 from tether_sim_ros.qos import OUTPUT_QOS
 from tether_sim_ros.runner import StartupError, run_node
 from tether_sim_ros.timing import RealTimeLoop, RealTimePacer
@@ -86,7 +97,16 @@ PARAMETERS = (
                   "subscribers (a recorder that must see everything)", kind=int, lo=0, hi=100),
     NodeParameter("max_catchup_steps", 3, "realtime: steps taken at once to catch up before the schedule slips",
                   kind=int, lo=1, hi=100),
+    NodeParameter("winch_joint_command_topic", "/winch/joint_commands", "sensor_msgs/JointState reel-speed "
+                  "commands, ros2_control topic-based convention: the velocity (m/s, + pays out) of the joint "
+                  "named 'winch'", kind=str, read_only=True),
+    NodeParameter("winch_joint_state_topic", "/winch/joint_states", "sensor_msgs/JointState of the winch joint "
+                  "(as /winch/state), ros2_control topic-based convention", kind=str, read_only=True),
 )
+WINCH_JOINT = "winch"
+"""The joint name of the winch in sensor_msgs/JointState (commands and states)."""
+WARN_EVERY_S = 3.0
+"""At most one log line per this many seconds (wall time) for each kind of bad winch command."""
 
 _OUTPUTS = {
     "aerostat/pose": PoseStamped,
@@ -109,7 +129,8 @@ class TakenByTheStepThread(CallbackGroup):
     Real time: ``/wind`` comes at the step rate (50 Hz at ``sim.dt`` 0.02), and every wake-up of
     rclpy's executor costs about a millisecond of Python (rebuilding its wait set), so the
     real-time thread takes the samples itself, non-blocking, just before each step
-    (:meth:`AerostatNode._drain_wind`). The subscription is an ordinary one on the graph.
+    (:meth:`AerostatNode._drain_inputs`, the winch commands too). The subscriptions are ordinary ones
+    on the graph.
     """
 
     def can_execute(self, entity: object) -> bool:
@@ -147,6 +168,19 @@ class AerostatNode(Node):
         self._wind: Subscription = self.create_subscription(
             Vector3Stamped, "wind", self._on_wind, OUTPUT_QOS,
             callback_group=None if self.fast else TakenByTheStepThread(), raw=not self.fast)
+        # the winch's commands: taken as /wind is (the stepping thread in real time, the executor in fast mode)
+        group = None if self.fast else TakenByTheStepThread()
+        self._winch_command: Subscription = self.create_subscription(
+            Float64, "winch/command", self._on_winch_command, OUTPUT_QOS, callback_group=group, raw=True)
+        self._winch_state = self.create_publisher(JointState, "winch/state", OUTPUT_QOS, event_callbacks=quiet)
+        try:
+            self._joint_command: Subscription = self.create_subscription(
+                JointState, self.settings["winch_joint_command_topic"], self._on_joint_command, OUTPUT_QOS,
+                callback_group=group)
+            self._joint_state = self.create_publisher(JointState, self.settings["winch_joint_state_topic"],
+                                                      OUTPUT_QOS, event_callbacks=quiet)
+        except InvalidTopicNameException as exc:
+            raise StartupParameterError(f"winch_joint_command_topic / winch_joint_state_topic: {exc}") from None
         self._encoder = TelemetryEncoder()
         self.create_service(Trigger, "~/reset", self._on_reset)
         self._started = False
@@ -156,7 +190,7 @@ class AerostatNode(Node):
         self._lock = threading.RLock()  # the core, between the executor's callbacks and the real-time thread
         self._realtime = RealTimeLoop(lambda: self.pacer, self._lock, lambda: self._started and not self._stopped(),
                                       self._take_step, self._report_failure, self.context.ok,
-                                      before=self._drain_wind)
+                                      before=self._drain_inputs)
         self._tick = self.create_timer(self.dt, self._on_tick)  # fast mode; real time: until the start
         trim = self.core.simulation.trim
         self.get_logger().info(
@@ -201,7 +235,7 @@ class AerostatNode(Node):
         if not self._started:
             if not self.fast:
                 with self._lock:
-                    self._drain_wind()  # until the stepping thread starts: the record before step 0
+                    self._drain_inputs()  # until the stepping thread starts: the record before step 0
             if self._subscribers_ready():
                 self._start()
             return
@@ -230,7 +264,7 @@ class AerostatNode(Node):
             self._pump()
             return
         with self._lock:
-            self._drain_wind()
+            self._drain_inputs()
             origin = time.time_ns()
             self.core.shift_origin((origin - self.origin_ns) * 1e-9)
             self.origin_ns = origin
@@ -270,8 +304,14 @@ class AerostatNode(Node):
         wanted = [*(_MAIN if steps % self.output_every == 0 else []),
                   *(["tether/shape"] if steps % self.shape_every == 0 else [])]
         # CDR bytes packed directly (tether_sim_ros.cdr): the same messages without building rclpy objects
-        for name, data in self._encoder.encode(telemetry, stamp_ns(telemetry.time_s, self.origin_ns), wanted).items():
+        stamp = stamp_ns(telemetry.time_s, self.origin_ns)
+        for name, data in self._encoder.encode(telemetry, stamp, wanted).items():
             self._outputs[name].publish(data)
+        if steps % self.output_every == 0:
+            winch = self.core.simulation.winch.state  # the state of the same step (telemetry is checked finite)
+            state = encode_joint_state(stamp, winch.length_m, winch.speed_mps, telemetry.tension_ground_N)
+            self._winch_state.publish(state)
+            self._joint_state.publish(state)
         breaking_load = self.settings.params.tether.breaking_load
         # the largest tension decides the load status (load_status); its text is only built when it is sent
         overloaded = len(telemetry.node_tensions_N) > 0 and float(telemetry.node_tensions_N.max()) > breaking_load
@@ -304,10 +344,24 @@ class AerostatNode(Node):
         with self._lock:
             self._take_wind(msg)
 
-    def _drain_wind(self) -> None:
-        """Real time: take the /wind messages that have arrived (non-blocking), as the executor would."""
+    def _drain_inputs(self) -> None:
+        """Real time: take the /wind samples and the winch commands that have arrived (non-blocking)."""
         if self.fast:
             return
+        self._drain_wind()
+        for command in (self._winch_command, self._joint_command):
+            for _ in range(PUBLISHER_DEPTH):  # bounded, as the wind
+                try:
+                    with command.handle:
+                        taken = command.handle.take_message(command.msg_type, command.raw)
+                except InvalidHandle:  # destroyed: the node is shutting down
+                    return
+                if taken is None:
+                    break
+                command.callback(taken[0])
+
+    def _drain_wind(self) -> None:
+        """Real time: take the /wind messages that have arrived (non-blocking), as the executor would."""
         sub = self._wind
         # bounded: a flood of messages cannot hold the step up for longer than the history the DDS keeps
         for _ in range(PUBLISHER_DEPTH):
@@ -347,6 +401,53 @@ class AerostatNode(Node):
     def _refuse_wind(self, t: float, reason: str) -> None:
         self.core.refuse(t, reason)
         self.get_logger().warning(f"/wind refused, keeping the last good wind: {reason}", throttle_duration_sec=1.0)
+
+    def _on_winch_command(self, data: bytes) -> None:
+        """/winch/command (std_msgs/Float64, raw CDR): a reel-speed command in m/s, + pays out."""
+        try:
+            value = decode_float64(data)
+        except ValueError as exc:
+            self.get_logger().warning(f"/winch/command refused: {exc}", throttle_duration_sec=WARN_EVERY_S)
+            return
+        if value is None:  # not plain CDR: let rclpy decode it
+            value = deserialize_message(data, Float64).data
+        self._command_winch(value, "/winch/command")
+
+    def _on_joint_command(self, msg: JointState) -> None:
+        """A ros2_control topic-based command: the ``velocity`` of the joint named 'winch' (m/s, + pays out).
+
+        Other joints are ignored. The winch is speed-controlled: a message with no velocity for it
+        (a position or effort command) is refused with a throttled warning.
+        """
+        if WINCH_JOINT not in msg.name:
+            return
+        topic = self.settings["winch_joint_command_topic"]
+        index = list(msg.name).index(WINCH_JOINT)
+        # ros2_control fills only the joint's command interfaces: one velocity per name for velocity joints
+        if len(msg.velocity) != len(msg.name):
+            self.get_logger().warning(
+                f"{topic}: refused a command for '{WINCH_JOINT}' with {len(msg.position)} position, "
+                f"{len(msg.velocity)} velocity, {len(msg.effort)} effort values for {len(msg.name)} names: "
+                "the winch is speed-controlled (expected one velocity per name, m/s, + pays out)",
+                throttle_duration_sec=WARN_EVERY_S)
+            return
+        self._command_winch(float(msg.velocity[index]), topic)
+
+    def _command_winch(self, value: float, source: str) -> None:
+        """Apply a reel-speed command (m/s) at the current step boundary (the caller holds the step's thread:
+        the stepping thread in real time, the executor in fast mode)."""
+        with self._lock:
+            try:
+                result = self.core.simulation.command_winch(value, self.core.time)
+            except ValueError as exc:
+                self.get_logger().warning(f"{source} refused: {exc}", throttle_duration_sec=WARN_EVERY_S)
+                return
+            if result.clipped:
+                winch = self.core.simulation.winch
+                self.get_logger().warning(
+                    f"{source} {value:g} m/s clipped to {result.speed_mps:+g} m/s (allowed "
+                    f"[-{winch.params.max_speed:g}, {winch.params.max_speed:g}] m/s, winch.max_speed); "
+                    f"{winch.clipped_commands} commands clipped so far", throttle_duration_sec=WARN_EVERY_S)
 
     def _on_reset(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
         del request

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import pytest
 from conftest import require_ros
 
 require_ros()  # skipped without ROS; an error under TETHER_SIM_REQUIRE_ROS=1 (make test)
@@ -63,3 +64,22 @@ def test_packed_telemetry_deserializes_to_the_filled_messages():
         assert deserialize_message(packed[name], message_class(message[0])) == to_message(message), name
     wind = to_message(wind_message(5_000_000_123, 20.0, -1.5))
     assert decode_vector3_stamped(serialize_message(wind)) == (5_000_000_123, "map", 20.0, 0.0, -1.5)
+
+
+def test_packed_winch_state_deserializes_to_the_joint_state():
+    """/winch/state as aerostat_node packs it (tether_sim_ros.cdr) is the JointState rclpy would send;
+    a Float64 command's bytes decode to its value."""
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import Float64
+
+    from tether_sim_ros.cdr import decode_float64, encode_joint_state
+
+    time_ns = 1_797_320_888_291_394_305
+    msg = deserialize_message(encode_joint_state(time_ns, 979.875, -1.25, 6891.2036904904835), JointState)
+    expected = JointState(name=["winch"], position=[979.875], velocity=[-1.25], effort=[6891.2036904904835])
+    expected.header.stamp.sec, expected.header.stamp.nanosec = divmod(time_ns, 1_000_000_000)
+    assert msg == expected and msg.header.frame_id == ""
+    assert decode_float64(serialize_message(Float64(data=-0.75))) == -0.75
+    with pytest.raises(ValueError, match="5 bytes"):
+        decode_float64(b"\x00\x01\x00\x00\x00")  # CDR header, but too short for a float64
+    assert decode_float64(b"\x00\x03\x00\x00" + bytes(8)) is None  # not plain CDR: rclpy decodes it

@@ -27,6 +27,7 @@ require_ros()  # skipped without ROS; an error under TETHER_SIM_REQUIRE_ROS=1 (m
 from ros_harness import ros_graph, wait_until
 
 from tether_sim.bag import bag_summary, decode, read_bag, write_offline_bag
+from tether_sim.messages import TOPICS
 from tether_sim.params import load_params
 from tether_sim.system import CoupledSystem, solve_trim
 from tether_sim.wind import MeanWind
@@ -41,7 +42,12 @@ def graph():
 def run_fast(graph, name: str, duration: float, gust_args=(), aerostat_args=()) -> Path:
     """The suite in fast mode, recorded; returns the finished bag."""
     bag = graph.workdir / f"{name}.mcap"
-    recorder = graph.start("recorder_node", "-p", f"output:={bag}", "-p", "use_sim_time:=true")
+    # the topic table's topics, subscribed from the start (aerostat_node waits for them): the winch's
+    # /winch/state and /winch/joint_states are not in the offline bags (Telemetry has no winch state) and
+    # a recorder that discovers them later would start them at different steps in two runs
+    topics = "[" + ",".join(f"'{info.topic}'" for info in TOPICS) + "]"
+    recorder = graph.start("recorder_node", "-p", f"output:={bag}", "-p", "use_sim_time:=true", "-p",
+                           f"topics:={topics}")
     gust = graph.start("gust_node", "-p", "use_sim_time:=true", "-p", "wait_for_subscribers:=2", *gust_args)
     aerostat = graph.start("aerostat_node", "-p", "mode:=fast", "-p", f"duration:={duration}",
                            "-p", "wait_for_subscribers:=1", *aerostat_args)
