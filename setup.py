@@ -35,6 +35,7 @@ setup(
             "aerostat_node = aerostat_node.node:main",
             "recorder_node = recorder_node.node:main",
             "replay_node = replay_node.node:main",
+            "winch_controller = winch_controller.node:main",
         ],
     },
 )

@@ -18,12 +18,14 @@ from recorder_node.node import PARAMETERS as RECORDER_PARAMETERS
 from replay_node.node import PARAMETERS as REPLAY_PARAMETERS
 from tether_sim.params import ParameterError, parameter_specs, range_text
 from tether_sim_ros.parameters import NodeParameter, ParameterSet
+from winch_controller.node import PARAMETERS as WINCH_CONTROLLER_PARAMETERS
 
 OWN = {
     "aerostat_node": AEROSTAT_PARAMETERS,
     "gust_node": GUST_PARAMETERS,
     "recorder_node": RECORDER_PARAMETERS,
     "replay_node": REPLAY_PARAMETERS,
+    "winch_controller": WINCH_CONTROLLER_PARAMETERS,
 }
 
 
