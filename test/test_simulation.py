@@ -176,3 +176,32 @@ def test_anchor_wind_models_and_a_triggered_gust(tmp_path):
         anchor_wind(params, "file", str(tmp_path / "missing.csv"))
     with pytest.raises(ValueError, match="model = 'hurricane'"):
         anchor_wind(params, "hurricane")
+
+
+def test_winch_status_levels():
+    """'<node>: winch' on /diagnostics: OK braked or reeling, WARN held at a length limit while commanded
+    towards it, WARN after the command timeout (then braked)."""
+    from tether_sim.messages import OK, WARN
+    from tether_sim.simulation import winch_status
+
+    params = load_params(overrides={"winch.max_length": 980.5})  # 0.5 m of drum left above tether.length 980
+    simulation = Simulation(params)
+    status = winch_status("aerostat_node", simulation)
+    assert (status.level, status.name) == (OK, "aerostat_node: winch") and "brake engaged" in status.message
+    assert status.values == simulation.winch_diagnostics()
+    for _ in range(40):  # 4 s paying out at 1 m/s: the 0.5 m are used up, the winch stops at the limit
+        simulation.command_winch(1.0)
+        assert simulation.advance() is not None
+    status = winch_status("aerostat_node", simulation)
+    assert status.level == WARN and "held at the max length limit (980.5 m)" in status.message, status.message
+    assert status.values["winch_limit"] == "max" and status.values["winch_brake"] == "engaged"
+    simulation.command_winch(-0.5)  # away from the limit: released, reeling in
+    for _ in range(5):
+        assert simulation.advance() is not None
+    status = winch_status("aerostat_node", simulation)
+    assert status.level == OK and "reeling at -" in status.message, status.message
+    for _ in range(40):  # no command for 4 s (> command_timeout 1 s): decelerate, brake
+        assert simulation.advance() is not None
+    status = winch_status("aerostat_node", simulation)
+    assert status.level == WARN and "command timed out" in status.message and "brake engaged" in status.message
+    assert status.values["winch_command_timeout"] == "timed out"
