@@ -38,7 +38,7 @@ import math
 import sys
 import threading
 import time
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticArray
@@ -143,6 +143,23 @@ class TakenByTheStepThread(CallbackGroup):
 
     def ending_execution(self, entity: object) -> None:
         del entity
+
+
+def _available(subscription: Subscription) -> Iterator[Any]:
+    """The messages that have arrived on ``subscription``, taken without blocking (raw bytes for a raw one).
+
+    Bounded: a flood of messages cannot hold the step up for longer than the history the DDS keeps
+    (``PUBLISHER_DEPTH``). Stops quietly when the subscription has been destroyed (the node is shutting down).
+    """
+    for _ in range(PUBLISHER_DEPTH):
+        try:
+            with subscription.handle:
+                taken = subscription.handle.take_message(subscription.msg_type, subscription.raw)
+        except InvalidHandle:
+            return
+        if taken is None:
+            return
+        yield taken[0]
 
 
 class AerostatNode(Node):
@@ -350,36 +367,20 @@ class AerostatNode(Node):
             return
         self._drain_wind()
         for command in (self._winch_command, self._joint_command):
-            for _ in range(PUBLISHER_DEPTH):  # bounded, as the wind
-                try:
-                    with command.handle:
-                        taken = command.handle.take_message(command.msg_type, command.raw)
-                except InvalidHandle:  # destroyed: the node is shutting down
-                    return
-                if taken is None:
-                    break
-                command.callback(taken[0])
+            for message in _available(command):
+                command.callback(message)
 
     def _drain_wind(self) -> None:
         """Real time: take the /wind messages that have arrived (non-blocking), as the executor would."""
-        sub = self._wind
-        # bounded: a flood of messages cannot hold the step up for longer than the history the DDS keeps
-        for _ in range(PUBLISHER_DEPTH):
-            try:
-                with sub.handle:
-                    taken = sub.handle.take_message(sub.msg_type, sub.raw)
-            except InvalidHandle:  # destroyed: the node is shutting down
-                return
-            if taken is None:
-                return
+        for message in _available(self._wind):
             # taken raw and unpacked here: rclpy's deserialization into message objects costs far more
             try:
-                fields = decode_vector3_stamped(taken[0])
+                fields = decode_vector3_stamped(message)
             except ValueError as exc:
                 self._refuse_wind(math.nan, str(exc))
                 continue
             if fields is None:  # not plain CDR: let rclpy decode it
-                msg = deserialize_message(taken[0], Vector3Stamped)
+                msg = deserialize_message(message, Vector3Stamped)
                 fields = (msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec, msg.header.frame_id,
                           msg.vector.x, msg.vector.y, msg.vector.z)
             self._take_wind_fields(*fields)

@@ -355,6 +355,16 @@ def stop(popen: subprocess.Popen[bytes], sig: int = signal.SIGINT, timeout: floa
         return popen.wait(timeout=5.0)
 
 
+def stop_suite(node: subprocess.Popen[bytes], gust: subprocess.Popen[bytes], listener: Listener,
+               logs: dict[str, Any]) -> dict[str, int]:
+    """Stop the simulator and the gust node (SIGINT), close the listener and the logs; the exit statuses."""
+    status = {"aerostat_node": stop(node), "gust_node": stop(gust)}
+    listener.close()
+    for f in logs.values():
+        f.close()
+    return status
+
+
 def simulator_values(msg: Any) -> dict[str, str]:
     """The key/value pairs of the ``aerostat_node: simulator`` status, with its message and level."""
     for status in msg.status:
@@ -459,10 +469,7 @@ def fig_node_cpu(args: argparse.Namespace) -> dict[str, Any]:
                 diag1 = simulator_values(listener.last["/diagnostics"])
                 diag_history = [(t, simulator_values(m)) for t, m in listener.history.get("/diagnostics", [])]
         finally:
-            status = {"aerostat_node": stop(node), "gust_node": stop(gust)}
-            listener.close()
-            for f in logs.values():
-                f.close()
+            status = stop_suite(node, gust, listener, logs)
         log_tail = tail((Path(tmp) / "aerostat_node.log").read_text(errors="replace"), 5)
     span = t1 - t0
     rates = {topic: round((counts1.get(topic, 0) - counts0.get(topic, 0)) / span, 2) for topic in OUTPUT_TYPES}
@@ -561,10 +568,7 @@ def fig_realtime_winch(args: argparse.Namespace) -> dict[str, Any]:
                 winch1 = winch_values(listener.last["/diagnostics"])
                 states = list(listener.history.get("/winch/state", []))
         finally:
-            status = {"aerostat_node": stop(node), "gust_node": stop(gust)}
-            listener.close()
-            for f in logs.values():
-                f.close()
+            status = stop_suite(node, gust, listener, logs)
         log_tail = tail((Path(tmp) / "aerostat_node.log").read_text(errors="replace"), 5)
     latencies = []
     arrivals = [(t, float(m.velocity[0])) for t, m in states]

@@ -1,7 +1,9 @@
-"""The winch in the loop across real processes: aerostat_node (real time) + commands + winch_controller.
+"""The winch in the loop across real processes: gust_node + aerostat_node (real time) + commands + winch_controller.
 
-One aerostat_node per module (own domain id, localhost discovery), in real time with no gust node (the
-steady mean wind), and an in-process listener that also publishes the commands. In order:
+One aerostat_node per module (own domain id, localhost discovery), in real time, fed by a gust_node
+publishing the steady mean wind at the anchor (the simulator's wind comes through DDS, as in the
+product; a gust or turbulence would move the tension by more than the closed loop's 5 % band), and an
+in-process listener that also publishes the commands. In order:
 
 a. /winch/command 1.0 m/s: /winch/state shows the speed at 1 m/s after the drive's ramp and the length
    growing at that speed; the JointState fields (name 'winch', empty frame, length m, speed m/s, drum
@@ -93,8 +95,9 @@ def loop():
             for topic, cls in (("/winch/state", JointState), ("/winch/joint_states", JointState),
                                ("/winch/load", WrenchStamped), ("/diagnostics", DiagnosticArray)):
                 listener.subscribe(topic, cls)
+            gust = graph.start("gust_node", "-p", "model:=steady", "-p", "wait_for_subscribers:=1")
             aerostat = graph.start("aerostat_node", "-p", "mode:=realtime")
-            assert listener.wait_count("/winch/state", 1, timeout=40.0), aerostat.text()
+            assert listener.wait_count("/winch/state", 1, timeout=40.0), aerostat.text() + gust.text()
             commander = Commander(listener)
             assert wait_until(lambda: commander.publisher.get_subscription_count() >= 1
                               and commander.joint_publisher.get_subscription_count() >= 1, 10.0)
@@ -242,6 +245,11 @@ def test_d_closed_loop_a_set_point_step_settles_within_5_percent(loop):
     assert WINCH.min_length <= min(lengths) and max(lengths) <= WINCH.max_length
     assert max(abs(v) for v in speeds) <= WINCH.max_speed
     assert lengths[-1] < lengths[0]  # hauled in to raise the tension
+    # the loop ran on the wind the gust node published: the simulator's wind input counts its samples
+    with listener.lock:
+        simulator = [s for r in listener.messages["/diagnostics"][-5:] for s in r.msg.status
+                     if s.name == "aerostat_node: wind input"]
+    assert simulator and int({kv.key: kv.value for kv in simulator[-1].values}["received"]) > 100
     loop.controller = controller
 
 

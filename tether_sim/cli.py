@@ -407,15 +407,23 @@ def _cmd_discrete(args: argparse.Namespace) -> dict[str, Any]:
     )
     if not 0.0 < args.duration <= 1.0e6:
         raise UsageError(f"--duration {args.duration:g}: expected a number of seconds in (0, 1e6]")
+    return _run_and_write(args, params, "discrete", lambda bar, sink: run_discrete(
+        params, args.duration, progress=bar, telemetry_sink=sink, record_every=_record_every(args, params)),
+        plot_discrete, "fig2.png")
+
+
+def _run_and_write(args: argparse.Namespace, params: Params, name: str, run: Any, plot: Any,
+                   figure: str) -> dict[str, Any]:
+    """One recorded run of ``args.duration`` s: ``run(progress, telemetry_sink)`` under a progress bar, then
+    DIR/timeseries.csv, DIR/summary.json, DIR/``figure`` by ``plot`` and, with ``--bag``, the bag."""
     out = _out_dir(args.out)
     recorded: list[Any] = []
     sink = recorded.append if args.bag else None
-    with fraction_bar("discrete", args.duration) as bar:
-        result = run_discrete(params, args.duration, progress=bar, telemetry_sink=sink,
-                              record_every=_record_every(args, params))
+    with fraction_bar(name, args.duration) as bar:
+        result = run(bar, sink)
     _write_csv(out / "timeseries.csv", result)
     _write_json(out / "summary.json", result.summary)
-    plot_discrete(result, out / "fig2.png")
+    plot(result, out / figure)
     if args.bag:
         result.summary["bag"] = _write_bag(args.bag, recorded, params)
     return result.summary
@@ -439,18 +447,9 @@ def _cmd_winch(args: argparse.Namespace) -> dict[str, Any]:
     if args.sigma is not None:
         kind = "turbulence"
         params = turbulence_params(base, base.wind.speed, args.sigma, max(args.duration, 1.0), base.turbulence.seed)
-    out = _out_dir(args.out)
-    recorded: list[Any] = []
-    sink = recorded.append if args.bag else None
-    with fraction_bar("winch", args.duration) as bar:
-        result = run_winch(params, profile, args.duration, kind, progress=bar, telemetry_sink=sink,
-                           record_every=_record_every(args, params))
-    _write_csv(out / "timeseries.csv", result)
-    _write_json(out / "summary.json", result.summary)
-    plot_winch(result, out / "winch.png")
-    if args.bag:
-        result.summary["bag"] = _write_bag(args.bag, recorded, params)
-    return result.summary
+    return _run_and_write(args, params, "winch", lambda bar, sink: run_winch(
+        params, profile, args.duration, kind, progress=bar, telemetry_sink=sink,
+        record_every=_record_every(args, params)), plot_winch, "winch.png")
 
 
 def _write_bag(path: str, recorded: list[Any], params: Params) -> dict[str, Any]:
