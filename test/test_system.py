@@ -253,8 +253,16 @@ def _telemetry_from_helpers(system: CoupledSystem) -> dict[str, object]:
     }
 
 
-def test_telemetry_is_the_helpers_numbers_bit_for_bit() -> None:
-    """200 steps through a gust: every number of the compiled telemetry equals the helpers' exactly."""
+def test_telemetry_is_the_helpers_numbers_to_round_off() -> None:
+    """200 steps through a gust: every number of the compiled telemetry equals the helpers' to round-off.
+
+    Not bit for bit: the compiled telemetry inlines the same helpers (confluence_point_at, ...), and under
+    the fast-math contraction the compiled code may use (tether_sim.jit.FAST_MATH, 'contract') LLVM may fuse a
+    multiply-add across the inlined boundary where the helper's own compiled wrapper does not, which moves
+    the last bit or two; whether it does depends on what was compiled in the process and what came from the
+    cache (a fresh clone's first run differed in the confluence point's last bit, a warm cache did not).
+    8 ulps relative (1.8e-15), and 1e-12 absolute for numbers that are zero, bound that and nothing else: a
+    wrong formula or a stale value is off by far more."""
     system = CoupledSystem.at_trim(load_params(None, {"sim.dt": 0.02}), kind="gust")
     earlier = system.telemetry()
     kept = {name: np.array(value, copy=True) for name, value in vars(earlier).items()}
@@ -262,7 +270,8 @@ def test_telemetry_is_the_helpers_numbers_bit_for_bit() -> None:
         telemetry = system.telemetry()
         for name, expected in _telemetry_from_helpers(system).items():
             got = getattr(telemetry, name)
-            assert np.array_equal(np.asarray(got, dtype=float), np.asarray(expected, dtype=float)), name
+            np.testing.assert_allclose(np.asarray(got, dtype=float), np.asarray(expected, dtype=float),
+                                       rtol=8 * np.finfo(float).eps, atol=1e-12, err_msg=name)
             if isinstance(got, tuple):
                 assert all(type(v) is float for v in got), name
         system.step()
