@@ -171,7 +171,6 @@ class AerostatNode(Node):
         self.fast = self.settings["mode"] == "fast"
         self.done = Future()
         self._physics_changed = False
-        self._build(self.settings.params)
         # No QoS-event handlers on the publishers: each would be one more entity the executor polls at
         # every wake-up (50 a second at sim.dt 0.02); the outputs' QoS is fixed and documented instead.
         quiet = PublisherEventCallbacks(use_default_callbacks=False)
@@ -198,6 +197,10 @@ class AerostatNode(Node):
                                                       OUTPUT_QOS, event_callbacks=quiet)
         except InvalidTopicNameException as exc:
             raise StartupParameterError(f"winch_joint_command_topic / winch_joint_state_topic: {exc}") from None
+        # the trim after the endpoints exist: DDS discovers them (its own threads) while the trim is computed, so
+        # a subscriber already up has matched by the time the first pose goes out (no callback runs before
+        # __init__ returns and the executor spins)
+        self._build(self.settings.params)
         self._encoder = TelemetryEncoder()
         self.create_service(Trigger, "~/reset", self._on_reset)
         self._started = False
@@ -215,6 +218,7 @@ class AerostatNode(Node):
             f"z = {trim.hull_state[1]:.1f} m, top tension {trim.tension_top:.0f} N; "
             f"a gust at the anchor reaches the hull {self.core.x_hull / self.core.convection_speed:.1f} s later"
         )
+
 
     def _build(self, params: Any) -> None:
         try:

@@ -614,7 +614,14 @@ def fig_realtime_winch(args: argparse.Namespace) -> dict[str, Any]:
     }
 
 
-def node_startup(env: dict[str, str], domain: int, cache: Path) -> dict[str, Any]:
+def node_startup(env: dict[str, str], domain: int, cache: Path, complete_cache: bool = False) -> dict[str, Any]:
+    """Spawn ``aerostat_node`` in real time and time it to the first ``/aerostat/pose``; stop it (SIGINT).
+
+    ``complete_cache`` (the cold run): keep it running until it has published 20 poses, i.e. taken its first
+    steps. numba compiles lazily: the step's functions are compiled at the first step, after the first pose,
+    so a cold run stopped at the first pose leaves them to the next runs, and a "warm" run would compile
+    them (measured: one warm run of three took 40-70 s, each run compiling the next few callees).
+    """
     env = dict(env, NUMBA_CACHE_DIR=str(cache))
     listener = Listener(domain)
     listener.subscribe("/aerostat/pose", msg_type("/aerostat/pose"))
@@ -631,6 +638,8 @@ def node_startup(env: dict[str, str], domain: int, cache: Path) -> dict[str, Any
             heard = listener.wait_for(lambda: "/aerostat/pose" in listener.first, 300.0)
             first = listener.first.get("/aerostat/pose")
             cpu = cpu_s(node.pid)
+            if complete_cache:
+                listener.wait_for(lambda: listener.counts.get("/aerostat/pose", 0) >= 20, 600.0)
             status = stop(node)
             log.seek(0)
             text = log.read().decode(errors="replace")
@@ -652,7 +661,7 @@ def fig_startup(args: argparse.Namespace) -> dict[str, Any]:
         with ros_domain() as (domain, env):
             cache = Path(tmp) / "node"
             cache.mkdir()
-            cold = node_startup(env, domain, cache)
+            cold = node_startup(env, domain, cache, complete_cache=True)
             warm = [node_startup(env, domain, cache) for _ in range(args.warm_repeat)]
             values = [w["spawn_to_first_pose_s"] for w in warm if w["spawn_to_first_pose_s"] is not None]
             result["aerostat_node"] = {
