@@ -72,7 +72,7 @@ from tether_sim.params import ParameterError
 from tether_sim.simulation import StreamedSimulation
 from tether_sim.system import TrimError
 from tether_sim.telemetry import Telemetry
-from tether_sim_ros.cdr import TelemetryEncoder, decode_float64, decode_vector3_stamped, encode_joint_state
+from tether_sim_ros.cdr import TelemetryEncoder, decode_float64, decode_vector3_stamped
 from tether_sim_ros.conversions import fill
 from tether_sim_ros.parameters import NodeParameter, ParameterSet, StartupParameterError
 from tether_sim_ros.qos import OUTPUT_QOS
@@ -114,6 +114,7 @@ _OUTPUTS = {
     "aerostat/odom": Odometry,
     "tether/load": WrenchStamped,
     "winch/load": WrenchStamped,
+    "winch/state": JointState,
     "tether/shape": Path,
     "tether/tension": Float64MultiArray,
 }
@@ -188,7 +189,6 @@ class AerostatNode(Node):
         group = None if self.fast else TakenByTheStepThread()
         self._winch_command: Subscription = self.create_subscription(
             Float64, "winch/command", self._on_winch_command, OUTPUT_QOS, callback_group=group, raw=True)
-        self._winch_state = self.create_publisher(JointState, "winch/state", OUTPUT_QOS, event_callbacks=quiet)
         try:
             self._joint_command: Subscription = self.create_subscription(
                 JointState, self.settings["winch_joint_command_topic"], self._on_joint_command, OUTPUT_QOS,
@@ -326,13 +326,12 @@ class AerostatNode(Node):
                   *(["tether/shape"] if steps % self.shape_every == 0 else [])]
         # CDR bytes packed directly (tether_sim_ros.cdr): the same messages without building rclpy objects
         stamp = stamp_ns(telemetry.time_s, self.origin_ns)
-        for name, data in self._encoder.encode(telemetry, stamp, wanted).items():
+        encoded = self._encoder.encode(telemetry, stamp, wanted)
+        for name, data in encoded.items():
             self._outputs[name].publish(data)
-        if steps % self.output_every == 0:
-            winch = self.core.simulation.winch.state  # the state of the same step (telemetry is checked finite)
-            state = encode_joint_state(stamp, winch.length_m, winch.speed_mps, telemetry.tension_ground_N)
-            self._winch_state.publish(state)
-            self._joint_state.publish(state)
+        winch_state = encoded.get("winch/state")
+        if winch_state is not None:  # the ros2_control topic-based state: the same message
+            self._joint_state.publish(winch_state)
         breaking_load = self.settings.params.tether.breaking_load
         # the largest tension decides the load status (load_status); its text is only built when it is sent
         overloaded = len(telemetry.node_tensions_N) > 0 and float(telemetry.node_tensions_N.max()) > breaking_load

@@ -177,6 +177,12 @@ def test_cdr_bytes_are_unchanged():
     digest = hashlib.sha256()
     for message in messages:
         data = serialize(message)
+        if message[0] == "sensor_msgs/msg/JointState":
+            # newer than that serializer (the winch's state): the node's own packing instead, byte for byte
+            from tether_sim_ros.cdr import encode_joint_state
+
+            assert data == encode_joint_state(t_ns, tel.tether_length_m, tel.reel_speed_mps, tel.tension_ground_N)
+            continue
         digest.update(message[0].encode() + len(data).to_bytes(4, "little") + data)
     assert digest.hexdigest() == "b1bd7348a438db865968e41a443858a29819b0b2914a2eb9abcee6eb699e8dc6"
     with pytest.raises(BagError, match="no field"):

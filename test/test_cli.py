@@ -218,6 +218,14 @@ def test_winch_profile_run_writes_series_summary_figure_and_bag(tmp_path) -> Non
     assert summary["reel_speed_min_mps"] == pytest.approx(-1.0, abs=1e-6) and summary["winch_brake_at_end"]
     assert (out / "winch.png").stat().st_size > 10_000
     assert bag.stat().st_size > 10_000 and "messages" in result.stdout
+    # the bag carries the winch's state like the live node: its last length is the run's last
+    from tether_sim.bag import decode, read_bag
+
+    states = [decode("sensor_msgs/msg/JointState", m.data) for m in read_bag(bag, ["/winch/state"])]
+    assert len(states) == 401 and list(states[0].name) == ["winch"]
+    assert states[0].position[0] == 980.0
+    assert states[-1].position[0] == pytest.approx(summary["tether_length_end_m"], abs=1e-9)
+    assert min(s.velocity[0] for s in states) == pytest.approx(-1.0, abs=1e-6)
 
 
 @pytest.mark.parametrize(

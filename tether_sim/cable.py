@@ -35,8 +35,14 @@ average of M that Eq. 10 prints) and ``K_level = (K(Y_a) + K(Y_b)) / 2`` at that
 (``Y^new = Y^old``, ``u = v = 0``) it reduces to ``K (Y_b - Y_a)/ds + (F_a + F_b)/2 = 0``, which is
 exactly the system :mod:`tether_sim.statics` solves, so a static shape is a discrete equilibrium.
 
-The 4(N-1) box equations are closed by two rows at the anchor (``u = v = 0``) and two at the top
+The 4(N-1) box equations are closed by two rows at the anchor (``u = v = 0``; on a tether reeled by the
+winch at the anchor, ``u_0 = (1 + eps_0) L_dot``, ``v_0 = 0``: :func:`anchor_rows`) and two at the top
 (the cable velocity equals a prescribed ground-frame velocity projected on the top node's axes).
+
+The winch (docs/model.md §1.5): the nodes stay at fixed fractions of the deployed length ``L(t)``, the
+material slides along them, and the box rows gain the moving grid's convective term ``c_j M (Y_b - Y_a)/ds``
+(:func:`box_rows_into`); each level has its own spacing ``ds = L/(N-1)`` and reel speed ``L_dot``, carried
+in a solver's own copy of the constants (``C_DS``/``C_DS_OLD``, ``C_REEL_NEW``/``C_REEL_OLD``).
 Unknowns are ordered node by node, rows anchor-first, so the Jacobian is banded with five sub- and
 five super-diagonals; it is factored by LU with partial pivoting done node by node on its 6 x 8
 blocks (:func:`tether_sim.newton.box_lu`), never densely.
@@ -204,6 +210,7 @@ class CableProperties:
                 0.0 if g is None else g.static_deflection(self.weight_per_length),
                 self.ds, 0.0, 0.0,  # the old level's spacing and both levels' reel speeds: a fixed length
                 float(self.nodes),
+                self.length,
             ])
             object.__setattr__(self, "_constants", cached)
         return cached
@@ -244,6 +251,7 @@ C_GROUND_REST = 15
 # CableProperties.constants() itself is the fixed length, C_DS_OLD = C_DS and no reeling.
 C_DS_OLD, C_REEL_OLD, C_REEL_NEW = 16, 17, 18
 C_NODES = 19  # the number of nodes, N (a float here)
+C_LENGTH = 20  # the new level's deployed unstretched length (m), as given: C_DS = C_LENGTH / (N - 1)
 
 
 @dataclass(frozen=True)

@@ -48,6 +48,7 @@ SUITE_TYPES: tuple[str, ...] = (
     "nav_msgs/msg/Odometry",
     "nav_msgs/msg/Path",
     "rosgraph_msgs/msg/Clock",
+    "sensor_msgs/msg/JointState",
     "std_msgs/msg/Float64",
     "std_msgs/msg/Float64MultiArray",
 )

@@ -141,6 +141,16 @@ TOPICS: tuple[TopicInfo, ...] = (
         "expressed in map; torque zero; points up-downwind (+x, +z) when taut",
     ),
     TopicInfo(
+        "winch/state",
+        "sensor_msgs/msg/JointState",
+        "-",
+        "`output_rate`: every step (10 Hz)",
+        "aerostat_node",
+        "the winch at the anchor: name ['winch'], position = deployed unstretched tether length (m), velocity = "
+        "reel speed (m/s), effort = tension at the drum (N)",
+        "velocity + pays out, - hauls in; frame_id empty (a joint has no frame)",
+    ),
+    TopicInfo(
         "tether/shape",
         "nav_msgs/msg/Path",
         MAP_FRAME,
@@ -248,6 +258,9 @@ def check_telemetry(tel: Telemetry) -> None:
             *tel.body_velocity_mps,
             *tel.tether_force_on_hull_N,
             *tel.tether_force_on_anchor_N,
+            tel.tension_ground_N,
+            tel.tether_length_m,
+            tel.reel_speed_mps,
         ),
     )
     if not (np.all(np.isfinite(tel.node_positions_m)) and np.all(np.isfinite(tel.node_tensions_N))):
@@ -261,7 +274,7 @@ def telemetry_messages(
     """The simulator's topics for one :class:`~tether_sim.telemetry.Telemetry`, keyed by relative name.
 
     ``topics`` limits the output to some of 'aerostat/pose', 'aerostat/twist', 'aerostat/odom',
-    'tether/load', 'winch/load', 'tether/shape', 'tether/tension' (default: all). Raises
+    'tether/load', 'winch/load', 'winch/state', 'tether/shape', 'tether/tension' (default: all). Raises
     :class:`NonFiniteError` if any number is NaN or infinite.
     """
     wanted = set(TOPIC_BY_NAME) if topics is None else set(topics)
@@ -310,6 +323,17 @@ def telemetry_messages(
             {
                 "header": _header(time_ns, MAP_FRAME),
                 "wrench": {"force": _plane(tel.tether_force_on_anchor_N), "torque": dict(zero)},
+            },
+        )
+    if "winch/state" in wanted:
+        out["winch/state"] = (
+            "sensor_msgs/msg/JointState",
+            {
+                "header": _header(time_ns, ""),
+                "name": ["winch"],
+                "position": [float(tel.tether_length_m)],
+                "velocity": [float(tel.reel_speed_mps)],
+                "effort": [float(tel.tension_ground_N)],
             },
         )
     if "tether/shape" in wanted:

@@ -5,7 +5,8 @@ following a prescribed ground velocity) or ``z = [Y_0 .. Y_{N-1}, X]`` (the teth
 six states, its top moving with the confluence point). The equations are assembled here from the
 physics of their own modules, each compiled once (:mod:`tether_sim.jit`):
 
-* the tether's anchor, box and top rows (:mod:`tether_sim.cable`, the module docstring there), the
+* the tether's anchor (the winch drum's exit: reeled at ``L_dot``, :func:`reel_to`), box and top rows
+  (:mod:`tether_sim.cable`, the module docstring there), the
   ground's force among the loads when there is one (each node meets it at the theta integral of its
   own vertical velocity from its old height, so the contact stays inside the band);
 * the hull rows, ``(X^{k+1} - X^k)/dt = theta f(X^{k+1}, F^{k+1}) + (1 - theta) f(X^k, F^k)``
@@ -39,6 +40,7 @@ from .atmosphere import density_at
 from .cable import (
     C_DS,
     C_DS_OLD,
+    C_LENGTH,
     C_MASS,
     C_NODES,
     C_REEL_NEW,
@@ -393,7 +395,7 @@ def reel_to(c: Array, length: float, speed: float) -> None:
     ``speed`` (m/s, + pays out) at its end; the current new level (spacing, speed) becomes its old one."""
     nodes = round(c[C_NODES])
     c[C_DS_OLD], c[C_REEL_OLD] = c[C_DS], c[C_REEL_NEW]
-    c[C_DS], c[C_REEL_NEW] = length / (nodes - 1), speed
+    c[C_DS], c[C_REEL_NEW], c[C_LENGTH] = length / (nodes - 1), speed, length
 
 
 @compiled
@@ -538,8 +540,7 @@ class StepSolver:
     @property
     def length(self) -> float:
         """Deployed unstretched length (m) of the current level."""
-        c = self.spec.cable
-        return float(c[C_DS] * (c[C_NODES] - 1.0))
+        return float(self.spec.cable[C_LENGTH])
 
     @property
     def reel_speed(self) -> float:
@@ -550,20 +551,20 @@ class StepSolver:
         """The next step ends at deployed ``length`` (m) and reel speed ``speed`` (m/s): :func:`reel_to`."""
         reel_to(self.spec.cable, float(length), float(speed))
 
-    def reel_snapshot(self) -> tuple[float, float, float, float]:
+    def reel_snapshot(self) -> tuple[float, ...]:
         """The reel constants, for :meth:`restore_reel` (a failed step must leave them as they were)."""
         c = self.spec.cable
-        return float(c[C_DS]), float(c[C_DS_OLD]), float(c[C_REEL_OLD]), float(c[C_REEL_NEW])
+        return float(c[C_DS]), float(c[C_DS_OLD]), float(c[C_REEL_OLD]), float(c[C_REEL_NEW]), float(c[C_LENGTH])
 
-    def restore_reel(self, snapshot: tuple[float, float, float, float]) -> None:
+    def restore_reel(self, snapshot: tuple[float, ...]) -> None:
         c = self.spec.cable
-        c[C_DS], c[C_DS_OLD], c[C_REEL_OLD], c[C_REEL_NEW] = snapshot
+        c[C_DS], c[C_DS_OLD], c[C_REEL_OLD], c[C_REEL_NEW], c[C_LENGTH] = snapshot
 
     def set_length(self, length: float, speed: float = 0.0) -> None:
         """A new state at deployed ``length`` (m), reeling at ``speed`` (m/s): both levels' constants (a reset)."""
         c = self.spec.cable
         ds = float(length) / (c[C_NODES] - 1.0)
-        c[C_DS], c[C_DS_OLD], c[C_REEL_OLD], c[C_REEL_NEW] = ds, ds, float(speed), float(speed)
+        c[C_DS], c[C_DS_OLD], c[C_REEL_OLD], c[C_REEL_NEW], c[C_LENGTH] = ds, ds, float(speed), float(speed), length
         self.forget()
 
     def same_wind(self, wind: WindKernel) -> bool:

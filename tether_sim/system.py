@@ -41,7 +41,7 @@ from .cable import (
     C_DS_OLD,
     C_EA,
     C_FLOOR,
-    C_NODES,
+    C_LENGTH,
     C_REEL_NEW,
     C_REEL_OLD,
     C_SLACK,
@@ -125,7 +125,7 @@ def record_level_into(state: Array, n_cable: int, c: Array, h: Array, t: float, 
     row[12] = math.hypot(ct_x - x[top], ct_z - z[top])
     row[13], row[14] = ct_x, ct_z
     row[15] = grounded_length(c, z)
-    row[16] = c[C_DS] * (c[C_NODES] - 1.0)
+    row[16] = c[C_LENGTH]
     row[17] = c[C_REEL_NEW]
 
 
@@ -155,7 +155,7 @@ def _run_recorded(spec: SolverSpec, work: tuple, history: tuple, state: Array, t
         gap[0], gap[1] = ct_x - x[top], ct_z - z[top]
         gap[2] = max(gap[2], math.hypot(gap[0], gap[1]))
         correction[0], correction[1] = gap[0] / correction_time, gap[1] / correction_time
-        saved = (c[C_DS], c[C_DS_OLD], c[C_REEL_OLD], c[C_REEL_NEW])
+        saved = (c[C_DS], c[C_DS_OLD], c[C_REEL_OLD], c[C_REEL_NEW], c[C_LENGTH])
         if reel_lengths.size > 0:
             reel_to(c, reel_lengths[k], reel_speeds[k])
         else:
@@ -164,7 +164,7 @@ def _run_recorded(spec: SolverSpec, work: tuple, history: tuple, state: Array, t
                                               same_wind or k > first)
         iterations[0] += taken
         if not converged:
-            c[C_DS], c[C_DS_OLD], c[C_REEL_OLD], c[C_REEL_NEW] = saved  # as before the step
+            c[C_DS], c[C_DS_OLD], c[C_REEL_OLD], c[C_REEL_NEW], c[C_LENGTH] = saved  # as before the step
             return k, RUN_STEP_FAILED
         time[0] = t_new
         row = rows[k + 1 - row_offset]
@@ -634,5 +634,7 @@ class CoupledSystem:
             node_tensions_N=tensions,
             wind_at_hull_mps=(v[_T_WIND_HULL], v[_T_WIND_HULL + 1]),
             wind_at_anchor_mps=(v[_T_WIND_ANCHOR], v[_T_WIND_ANCHOR + 1]),
+            tether_length_m=self._solver.length,
+            reel_speed_mps=self._solver.reel_speed,
         )
         return telemetry, bad < 0

@@ -37,3 +37,5 @@ class Telemetry:
     node_tensions_N: Array  # (N,), anchor first
     wind_at_hull_mps: tuple[float, float]
     wind_at_anchor_mps: tuple[float, float]
+    tether_length_m: float = 0.0  # deployed unstretched length (the winch's; 0: not given)
+    reel_speed_mps: float = 0.0  # the winch's reel speed, + pays out

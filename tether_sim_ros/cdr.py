@@ -32,6 +32,7 @@ TELEMETRY_TOPICS = (
     "aerostat/odom",
     "tether/load",
     "winch/load",
+    "winch/state",
     "tether/shape",
     "tether/tension",
 )
@@ -148,6 +149,8 @@ class TelemetryEncoder:
             elif topic == "winch/load":
                 fx, fz = tel.tether_force_on_anchor_N
                 out[topic] = _SIX.pack(*header, float(fx), 0.0, float(fz), 0.0, 0.0, 0.0)
+            elif topic == "winch/state":
+                out[topic] = encode_joint_state(time_ns, tel.tether_length_m, tel.reel_speed_mps, tel.tension_ground_N)
             elif topic == "tether/tension":
                 values = tel.node_tensions_N.tolist()
                 count = len(values)
