@@ -413,3 +413,12 @@ def test_a_fast_haul_in_stops_at_the_minimum_length_without_a_spurious_tension_s
     bound = 1.5 * math.sqrt(EA / params.winch.min_length * mass)
     assert tension[start:].max() <= tension[start] * (1 + 1e-9)
     assert tension[start] - tension[start:].min() < bound
+
+
+def test_the_shipped_example_profile_is_valid_and_within_the_limits() -> None:
+    """docs/examples/winch_profile.csv (the README's example): readable, and never beyond winch.max_speed."""
+    from pathlib import Path
+
+    profile = WinchProfile.from_csv(Path(__file__).resolve().parent.parent / "docs" / "examples" / "winch_profile.csv")
+    assert np.max(np.abs(profile.speeds_mps)) <= load_params().winch.max_speed
+    assert profile.speed_at(50.0) == -1.5 and profile.speed_at(200.0) == 1.0
