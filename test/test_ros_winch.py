@@ -40,7 +40,7 @@ from conftest import require_ros
 require_ros()  # skipped without ROS; an error under TETHER_SIM_REQUIRE_ROS=1 (make test)
 
 from diagnostic_msgs.msg import DiagnosticArray
-from geometry_msgs.msg import WrenchStamped
+from geometry_msgs.msg import PoseStamped, WrenchStamped
 from rcl_interfaces.srv import SetParameters
 from rclpy.parameter import Parameter
 from ros_harness import BIN, ROOT, Listener, ros_graph, wait_until
@@ -93,7 +93,8 @@ def loop():
         listener = Listener(graph.domain_id)
         try:
             for topic, cls in (("/winch/state", JointState), ("/winch/joint_states", JointState),
-                               ("/winch/load", WrenchStamped), ("/diagnostics", DiagnosticArray)):
+                               ("/winch/load", WrenchStamped), ("/diagnostics", DiagnosticArray),
+                               ("/aerostat/pose", PoseStamped)):
                 listener.subscribe(topic, cls)
             gust = graph.start("gust_node", "-p", "model:=steady", "-p", "wait_for_subscribers:=1")
             aerostat = graph.start("aerostat_node", "-p", "mode:=realtime")
@@ -267,6 +268,11 @@ def test_c_the_node_survives_the_controller_killed_and_brakes(loop):
     before = listener.count("/winch/state")
     assert listener.wait_count("/winch/state", before + 20, timeout=10.0)
     assert loop.aerostat.popen.poll() is None
+    # and the aerostat stays up: braked at the length the controller left, the hull flies at its trim height
+    # less the ~9 m hauled in (808 m at trim; the tether's angle turns 9 m of length into at most 9 m of height)
+    with listener.lock:
+        heights = [r.msg.pose.position.z for r in listener.messages["/aerostat/pose"][-50:]]
+    assert heights and min(heights) > 790.0, heights[-5:]
 
 
 def test_readme_minimal_controller_example(loop):
