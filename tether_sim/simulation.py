@@ -284,7 +284,6 @@ class Simulation:
             "below_anchor_deepest_m": f"{self.ground.deepest_m:.2f}",
             "ground_contact_s": f"{self.ground.contact_s:.1f}",
             "grounded_length_m": f"{self.ground.grounded_last_m:.1f}",
-            **self.winch_diagnostics(),
         }
 
     def winch_diagnostics(self) -> dict[str, str]:
