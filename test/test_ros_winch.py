@@ -276,13 +276,25 @@ def test_c_the_node_survives_the_controller_killed_and_brakes(loop):
 
 
 def test_readme_minimal_controller_example(loop):
-    """The README's minimal controller, run as written, commands the (braked) winch towards its set point."""
+    """The README's minimal controller, run as written but for its set point, hauls the (braked) winch in.
+
+    The set point is put 1500 N above the drum tension now, so that the direction is unambiguous: the script
+    commands a haul-in of kp x 1500 = 0.3 m/s, which raises the tension by a few hundred newtons in the
+    first second (the plant: about 900 N in 2 s at 1 m/s), so the first states after the winch moves are
+    all hauling in. (With the README's own 7000 N the set point may lie within a few newtons of the tension
+    the earlier tests left, and the lagged drive may then still pay out while the tension has crossed it.)
+    """
     text = (ROOT / "README.md").read_text()
     block = re.search(r"<!-- winch-example:start -->\s*```python\n(.*?)```", text, re.S).group(1)
-    setpoint = float(re.search(r"SETPOINT, KP, MAX_SPEED = ([\d.]+),", block).group(1))
+    listener = loop.listener
+    with listener.lock:
+        tension = listener.messages["/winch/state"][-1].msg.effort[0]
+    setpoint = tension + 1500.0
+    block, replaced = re.subn(r"SETPOINT, KP, MAX_SPEED = ([\d.]+),", f"SETPOINT, KP, MAX_SPEED = {setpoint:.1f},",
+                              block)
+    assert replaced == 1
     script = loop.graph.workdir / "minimal_winch_controller.py"
     script.write_text(block)
-    listener = loop.listener
     start = listener.count("/winch/state")
     station = loop.graph.start_command("minimal_winch_controller", [sys.executable, str(script)])
     try:
@@ -294,5 +306,5 @@ def test_readme_minimal_controller_example(loop):
         assert listener.wait_for(lambda: len(moving()) >= 5, 10.0)
     finally:
         station.stop(signal.SIGINT)
-    for msg in moving()[:5]:  # proportional only: it never crosses the set point, the sign stays
-        assert (msg.velocity[0] > 0.0) == (msg.effort[0] > setpoint)
+    for msg in moving()[:5]:
+        assert msg.velocity[0] < 0.0 and msg.effort[0] < setpoint, (msg.velocity[0], msg.effort[0], setpoint)
