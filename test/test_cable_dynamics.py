@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 from scipy.linalg import solve
-from tether_checks import central_difference_jacobian
+from tether_checks import central_difference_jacobian, random_levels
 
 from tether_sim.cable import (
     BANDS,
@@ -44,24 +44,12 @@ def _straight_taut(nodes: int, tension: float, **overrides: object) -> tuple[Tet
     return Tether(Y, params, props=props), props
 
 
-def _random_state(nodes: int, seed: int) -> tuple[np.ndarray, np.ndarray, Environment]:
-    rng = np.random.default_rng(seed)
-    Y_old = np.column_stack(
-        [rng.normal(0, 1, nodes), rng.normal(0, 1, nodes), rng.uniform(0.2, 1.4, nodes), rng.uniform(2e-4, 1e-3, nodes)]
-    )
-    Y_new = Y_old + np.column_stack(
-        [rng.normal(0, 0.3, nodes), rng.normal(0, 0.3, nodes), rng.normal(0, 0.1, nodes), rng.normal(0, 1e-4, nodes)]
-    )
-    env = Environment(np.full(nodes, 1.1), rng.normal(10, 3, nodes), rng.normal(0, 2, nodes))
-    return Y_old, Y_new, env
-
-
 @pytest.mark.parametrize("floor", [10.0, 3000.0])
 def test_jacobian_matches_finite_differences(floor: float) -> None:
     """The analytic Jacobian equals central differences of the residual (floor 3 kN: the slack knee)."""
     nodes = 7
     props = CableProperties.from_params(load_params(overrides={"tether.nodes": nodes, "tether.tension_floor": floor}))
-    Y_old, Y_new, env = _random_state(nodes, seed=3)
+    Y_old, Y_new, env = random_levels(nodes, seed=3)
     dt, theta, velocity = 0.05, 0.55, np.array([1.3, -0.7])
     old = OldLevel.build(Y_old, env, props, theta)
     J = dense_from_banded(banded_jacobian(Y_new, old, env, props, dt, theta, velocity))
@@ -76,7 +64,7 @@ def test_banded_solve_equals_dense_solve() -> None:
     """The banded storage holds the whole Jacobian: banded LU and dense LU give the same update."""
     nodes = 9
     props = CableProperties.from_params(load_params(overrides={"tether.nodes": nodes}))
-    Y_old, Y_new, env = _random_state(nodes, seed=5)
+    Y_old, Y_new, env = random_levels(nodes, seed=5)
     old = OldLevel.build(Y_old, env, props, 0.52)
     velocity = np.array([0.4, 0.2])
     R = residual(Y_new, old, env, props, 0.05, 0.52, velocity)

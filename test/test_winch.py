@@ -19,7 +19,7 @@ import math
 
 import numpy as np
 import pytest
-from tether_checks import central_difference_jacobian
+from tether_checks import central_difference_jacobian, random_levels
 
 from tether_sim.cable import (
     CableProperties,
@@ -185,12 +185,7 @@ def test_reeled_jacobian_matches_finite_differences() -> None:
     params = load_params(overrides={"tether.nodes": nodes})
     props_old = CableProperties.from_params(params, length=900.0)
     props_new = CableProperties.from_params(params, length=900.04)
-    rng = np.random.default_rng(11)
-    Y_old = np.column_stack([rng.normal(0, 1, nodes), rng.normal(0, 1, nodes), rng.uniform(0.2, 1.4, nodes),
-                             rng.uniform(2e-4, 1e-3, nodes)])
-    Y_new = Y_old + np.column_stack([rng.normal(0, 0.3, nodes), rng.normal(0, 0.3, nodes),
-                                     rng.normal(0, 0.1, nodes), rng.normal(0, 1e-4, nodes)])
-    env = Environment(np.full(nodes, 1.1), rng.normal(10, 3, nodes), rng.normal(0, 2, nodes))
+    Y_old, Y_new, env = random_levels(nodes, seed=11)
     dt, theta, velocity = 0.05, 0.55, np.array([1.3, -0.7])
     old = OldLevel.build(Y_old, env, props_old, theta, reel=0.7)
     J = dense_from_banded(banded_jacobian(Y_new, old, env, props_new, dt, theta, velocity, reel=-1.1))

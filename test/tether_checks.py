@@ -4,7 +4,21 @@ from __future__ import annotations
 
 import numpy as np
 
-from tether_sim.cable import CableProperties, OldLevel, residual
+from tether_sim.cable import CableProperties, Environment, OldLevel, residual
+
+
+def random_levels(nodes: int, seed: int) -> tuple[np.ndarray, np.ndarray, Environment]:
+    """Two nearby tether levels of ``nodes`` nodes (old, new; taut strains 2e-4 to 1e-3, angles 0.2 to 1.4 rad)
+    and a random environment (density 1.1, wind about 10 m/s): a generic point for Jacobian checks."""
+    rng = np.random.default_rng(seed)
+    Y_old = np.column_stack(
+        [rng.normal(0, 1, nodes), rng.normal(0, 1, nodes), rng.uniform(0.2, 1.4, nodes), rng.uniform(2e-4, 1e-3, nodes)]
+    )
+    Y_new = Y_old + np.column_stack(
+        [rng.normal(0, 0.3, nodes), rng.normal(0, 0.3, nodes), rng.normal(0, 0.1, nodes), rng.normal(0, 1e-4, nodes)]
+    )
+    env = Environment(np.full(nodes, 1.1), rng.normal(10, 3, nodes), rng.normal(0, 2, nodes))
+    return Y_old, Y_new, env
 
 
 def central_difference_jacobian(Y_new: np.ndarray, old: OldLevel, env: object, props: CableProperties, dt: float,

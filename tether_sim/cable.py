@@ -1057,13 +1057,10 @@ class Tether:
         Raises :class:`CableSolverError` if the step fails after ``sim.max_subdivisions`` halvings;
         the state is then unchanged.
         """
-        from .step import ReelSegment, StepFailureError, advance_subdivided
+        from .step import StepFailureError, advance_subdivided
 
         t_new = self.time + dt
-        segment = None
-        if reel is not None:
-            segment = ReelSegment(self.time, self.length, self._solver.reel_speed, t_new, float(reel[0]),
-                                  float(reel[1]))
+        segment = self._solver.reel_segment(self.time, t_new, reel)  # each leaf's advance sets its constants
         correction = np.zeros(2)
         if top_target is not None:
             x, z = self.positions()

@@ -14,7 +14,7 @@ import json
 import math
 import os
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -412,8 +412,9 @@ def _cmd_discrete(args: argparse.Namespace) -> dict[str, Any]:
         plot_discrete, "fig2.png")
 
 
-def _run_and_write(args: argparse.Namespace, params: Params, name: str, run: Any, plot: Any,
-                   figure: str) -> dict[str, Any]:
+def _run_and_write(args: argparse.Namespace, params: Params, name: str,
+                   run: Callable[[Callable[[float], None], Callable[[Any], None] | None], Any],
+                   plot: Callable[[Any, Path], None], figure: str) -> dict[str, Any]:
     """One recorded run of ``args.duration`` s: ``run(progress, telemetry_sink)`` under a progress bar, then
     DIR/timeseries.csv, DIR/summary.json, DIR/``figure`` by ``plot`` and, with ``--bag``, the bag."""
     out = _out_dir(args.out)

@@ -408,6 +408,18 @@ def hold_length(c: Array) -> None:
         c[C_REEL_NEW] = 0.0
 
 
+@compiled
+def reel_state(c: Array) -> tuple[float, float, float, float, float]:
+    """The winch's slots of the constants ``c`` (spacings, reel speeds, length), for :func:`set_reel_state`."""
+    return c[C_DS], c[C_DS_OLD], c[C_REEL_OLD], c[C_REEL_NEW], c[C_LENGTH]
+
+
+@compiled
+def set_reel_state(c: Array, state: tuple[float, float, float, float, float]) -> None:
+    """Put back what :func:`reel_state` kept (a failed step leaves the winch's constants as they were)."""
+    c[C_DS], c[C_DS_OLD], c[C_REEL_OLD], c[C_REEL_NEW], c[C_LENGTH] = state
+
+
 @dataclass(frozen=True)
 class ReelSegment:
     """The winch's motion over one step: reel speed linear in time from ``speed_old`` at ``t_old`` to
@@ -552,13 +564,28 @@ class StepSolver:
         reel_to(self.spec.cable, float(length), float(speed))
 
     def reel_snapshot(self) -> tuple[float, ...]:
-        """The reel constants, for :meth:`restore_reel` (a failed step must leave them as they were)."""
-        c = self.spec.cable
-        return float(c[C_DS]), float(c[C_DS_OLD]), float(c[C_REEL_OLD]), float(c[C_REEL_NEW]), float(c[C_LENGTH])
+        """The reel constants (:func:`reel_state`), for :meth:`restore_reel`."""
+        return tuple(float(v) for v in reel_state(self.spec.cable))
 
     def restore_reel(self, snapshot: tuple[float, ...]) -> None:
-        c = self.spec.cable
-        c[C_DS], c[C_DS_OLD], c[C_REEL_OLD], c[C_REEL_NEW], c[C_LENGTH] = snapshot
+        set_reel_state(self.spec.cable, snapshot)
+
+    def reel_segment(self, t_old: float, t_new: float, reel: tuple[float, float] | None) -> ReelSegment | None:
+        """The winch's motion over a step ``t_old -> t_new`` (s) from the current level to ``reel`` = (deployed
+        length m, reel speed m/s) at its end; None without a reel (the length stays)."""
+        if reel is None:
+            return None
+        return ReelSegment(float(t_old), self.length, self.reel_speed, float(t_new), float(reel[0]), float(reel[1]))
+
+    def begin_step(self, t_old: float, t_new: float, reel: tuple[float, float] | None) -> ReelSegment | None:
+        """Set the winch's constants for the whole step ``t_old -> t_new`` (s): its :meth:`reel_segment`'s end,
+        or the length kept (:func:`hold_length`); returns the segment, for the halves of a subdivided step."""
+        segment = self.reel_segment(t_old, t_new, reel)
+        if segment is None:
+            hold_length(self.spec.cable)
+        else:
+            self.reel_to(segment.length_new, segment.speed_new)
+        return segment
 
     def set_length(self, length: float, speed: float = 0.0) -> None:
         """A new state at deployed ``length`` (m), reeling at ``speed`` (m/s): both levels' constants (a reset)."""
@@ -641,5 +668,7 @@ __all__ = [
     "hold_length",
     "implicit_step",
     "predict_into",
+    "reel_state",
     "reel_to",
+    "set_reel_state",
 ]

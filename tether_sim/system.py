@@ -38,12 +38,10 @@ from numpy.typing import NDArray
 from .atmosphere import air_density
 from .cable import (
     C_DS,
-    C_DS_OLD,
     C_EA,
     C_FLOOR,
     C_LENGTH,
     C_REEL_NEW,
-    C_REEL_OLD,
     C_SLACK,
     EPS,
     PHI,
@@ -73,7 +71,9 @@ from .step import (
     advance_level,
     advance_subdivided,
     hold_length,
+    reel_state,
     reel_to,
+    set_reel_state,
 )
 from .telemetry import Telemetry
 from .wind import MeanWind, WindField, WindKernel, WindModel
@@ -155,7 +155,7 @@ def _run_recorded(spec: SolverSpec, work: tuple, history: tuple, state: Array, t
         gap[0], gap[1] = ct_x - x[top], ct_z - z[top]
         gap[2] = max(gap[2], math.hypot(gap[0], gap[1]))
         correction[0], correction[1] = gap[0] / correction_time, gap[1] / correction_time
-        saved = (c[C_DS], c[C_DS_OLD], c[C_REEL_OLD], c[C_REEL_NEW], c[C_LENGTH])
+        saved = reel_state(c)
         if reel_lengths.size > 0:
             reel_to(c, reel_lengths[k], reel_speeds[k])
         else:
@@ -164,7 +164,7 @@ def _run_recorded(spec: SolverSpec, work: tuple, history: tuple, state: Array, t
                                               same_wind or k > first)
         iterations[0] += taken
         if not converged:
-            c[C_DS], c[C_DS_OLD], c[C_REEL_OLD], c[C_REEL_NEW], c[C_LENGTH] = saved  # as before the step
+            set_reel_state(c, saved)  # as before the step
             return k, RUN_STEP_FAILED
         time[0] = t_new
         row = rows[k + 1 - row_offset]
@@ -468,13 +468,8 @@ class CoupledSystem:
         kernel = self.wind.kernel()
         solver = self._solver
         t_old, t_new = self.time, self.time + dt
-        segment = None
         snapshot = solver.reel_snapshot()
-        if reel is not None:
-            segment = ReelSegment(t_old, solver.length, solver.reel_speed, t_new, float(reel[0]), float(reel[1]))
-            solver.reel_to(segment.length_new, segment.speed_new)
-        else:
-            hold_length(solver.spec.cable)
+        segment = solver.begin_step(t_old, t_new, reel)
         converged, iterations, worst = advance_level(
             solver.spec, solver.work, solver.history, self._state, t_old, t_new, correction, kernel,
             solver.same_wind(kernel),
