@@ -74,6 +74,7 @@ from tether_sim.system import TrimError
 from tether_sim.telemetry import Telemetry
 from tether_sim_ros.cdr import TelemetryEncoder, decode_float64, decode_vector3_stamped
 from tether_sim_ros.conversions import fill
+from tether_sim_ros.matching import MatchedEndpoints
 from tether_sim_ros.parameters import NodeParameter, ParameterSet, StartupParameterError
 from tether_sim_ros.qos import OUTPUT_QOS
 from tether_sim_ros.runner import StartupError, run_node
@@ -197,6 +198,10 @@ class AerostatNode(Node):
                                                       OUTPUT_QOS, event_callbacks=quiet)
         except InvalidTopicNameException as exc:
             raise StartupParameterError(f"winch_joint_command_topic / winch_joint_state_topic: {exc}") from None
+        self._matched = MatchedEndpoints({
+            **self._outputs, "joint_state": self._joint_state,
+            "winch/command": self._winch_command, "joint_command": self._joint_command,
+        })
         # the trim after the endpoints exist: DDS discovers them (its own threads) while the trim is computed, so
         # a subscriber already up has matched by the time the first pose goes out (no callback runs before
         # __init__ returns and the executor spins)
@@ -279,6 +284,7 @@ class AerostatNode(Node):
 
     def _start(self) -> None:
         self._started = True
+        self._matched.refresh_all()
         if self.fast:
             self.origin_ns = 0
             self._announce(0.0)
@@ -322,15 +328,21 @@ class AerostatNode(Node):
             return False
         if steps == 0:
             check_telemetry(telemetry)  # later steps were checked by the core (Simulation.advance)
-        wanted = [*(_MAIN if steps % self.output_every == 0 else []),
-                  *(["tether/shape"] if steps % self.shape_every == 0 else [])]
+        if self.fast:
+            self._matched.refresh()  # real time: at every wake-up (_drain_inputs)
+        matched = self._matched.matched
+        # only what someone hears (MatchedEndpoints); /winch/state is also the ros2_control joint state
+        wanted = [name for name in [*(_MAIN if steps % self.output_every == 0 else []),
+                                    *(["tether/shape"] if steps % self.shape_every == 0 else [])]
+                  if matched[name] or (name == "winch/state" and matched["joint_state"])]
         # CDR bytes packed directly (tether_sim_ros.cdr): the same messages without building rclpy objects
         stamp = stamp_ns(telemetry.time_s, self.origin_ns)
         encoded = self._encoder.encode(telemetry, stamp, wanted)
         for name, data in encoded.items():
-            self._outputs[name].publish(data)
+            if matched[name]:
+                self._outputs[name].publish(data)
         winch_state = encoded.get("winch/state")
-        if winch_state is not None:  # the ros2_control topic-based state: the same message
+        if winch_state is not None and matched["joint_state"]:  # the ros2_control topic-based state
             self._joint_state.publish(winch_state)
         breaking_load = self.settings.params.tether.breaking_load
         # the largest tension decides the load status (load_status); its text is only built when it is sent
@@ -368,10 +380,13 @@ class AerostatNode(Node):
         """Real time: take the /wind samples and the winch commands that have arrived (non-blocking)."""
         if self.fast:
             return
-        self._drain_wind()
-        for command in (self._winch_command, self._joint_command):
-            for message in _available(command):
-                command.callback(message)
+        matched = self._matched
+        matched.refresh()
+        self._drain_wind()  # always: a gust node that has just matched must not wait for its turn
+        for name, command in (("winch/command", self._winch_command), ("joint_command", self._joint_command)):
+            if matched.matched[name]:
+                for message in _available(command):
+                    command.callback(message)
 
     def _drain_wind(self) -> None:
         """Real time: take the /wind messages that have arrived (non-blocking), as the executor would."""

@@ -565,7 +565,7 @@ class StepSolver:
 
     def reel_snapshot(self) -> tuple[float, ...]:
         """The reel constants (:func:`reel_state`), for :meth:`restore_reel`."""
-        return tuple(float(v) for v in reel_state(self.spec.cable))
+        return reel_state(self.spec.cable)  # Python floats already (a compiled function's tuple)
 
     def restore_reel(self, snapshot: tuple[float, ...]) -> None:
         set_reel_state(self.spec.cable, snapshot)

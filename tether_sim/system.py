@@ -492,8 +492,9 @@ class CoupledSystem:
         ct_x, ct_z, _, _ = confluence_point_at(self._hull_constants, X)
         x, z = self._positions_x, self._positions_z
         positions_into(self.Y, self._cable_constants[C_DS], x, z)
-        self.top_gap = np.array((ct_x - x[-1], ct_z - z[-1]))
-        self.top_gap_max = max(self.top_gap_max, float(np.hypot(*self.top_gap)))
+        gap_x, gap_z = ct_x - float(x[-1]), ct_z - float(z[-1])
+        self.top_gap = np.array((gap_x, gap_z))
+        self.top_gap_max = max(self.top_gap_max, math.hypot(gap_x, gap_z))
         return self.top_gap / self.sim.position_correction_time
 
     def _subdivide(self, failure: StepFailureError, t_old: float, t_new: float, correction: Array,

@@ -140,7 +140,13 @@ class RealTimeLoop:
                  before: Callable[[], object] | None = None) -> None:
         self._pacer, self._lock, self._running, self._take_step = pacer, lock, running, take_step
         self._after, self._alive, self._before = after, alive, before
-        self._halt, self._woken = threading.Event(), threading.Event()
+        self._halt = threading.Event()
+        # the wake-up signal, a plain lock used as a binary semaphore: held = not signalled. Waiting on it
+        # with a timeout (one futex wait) costs less CPU per wake-up than threading.Event.wait, whose
+        # Condition allocates and juggles a lock each time (measured: 94 against 122 us per 20 ms wait here,
+        # and the thread waits once a step)
+        self._signal = threading.Lock()
+        self._signal.acquire()
         self._thread = threading.Thread(target=self._run, name="real-time steps", daemon=True)
 
     def start(self) -> None:
@@ -151,12 +157,15 @@ class RealTimeLoop:
 
     def wake(self) -> None:
         """Look at the schedule now (after a start or a reset)."""
-        self._woken.set()
+        try:
+            self._signal.release()
+        except RuntimeError:  # already signalled: one wake-up is pending, which is all a wake asks for
+            pass
 
     def stop(self, timeout: float = 2.0) -> None:
         """End the thread and wait for it."""
         self._halt.set()
-        self._woken.set()
+        self.wake()
         if self._thread.is_alive():
             self._thread.join(timeout=timeout)
 
@@ -176,5 +185,5 @@ class RealTimeLoop:
                         pacer.record(finished - started, finished, started)
                     self._after()
                     pause = (pacer.t0 or 0.0) + (pacer.steps + 1) * pacer.dt - time.monotonic()
-            self._woken.wait(timeout=min(max(pause, 0.0), 0.5))
-            self._woken.clear()
+            # returns at the timeout (the lock stays held: not signalled) or at a wake-up (taking the lock back)
+            self._signal.acquire(timeout=min(max(pause, 0.0), 0.5))

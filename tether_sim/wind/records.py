@@ -279,6 +279,7 @@ class StreamingWind(SampledWind):
         self.reference_x = _reference_x(reference_x, self.measured_at_x)
         self.gusts_on_tether: bool = limits.parameter("wind.gusts_on_tether", gusts_on_tether)
         self.record = WindRecord(limits.number("capacity", capacity, 1, None, kind=int))
+        self._kernel: WindKernel | None = None  # the kernel of the record as it stands (kernel); None: rebuild
 
     # With no sample yet the record is the mean wind at the measuring point, one sample at t = 0.
     @property
@@ -314,17 +315,35 @@ class StreamingWind(SampledWind):
 
         Raises ValueError for a non-finite or out-of-range value (|W| <= 200 m/s, |t| <= 1e9 s).
         """
-        time = limits.time(t)
-        along = limits.number("wind_x", wind_x, -limits.MAX_WIND_SPEED, limits.MAX_WIND_SPEED, "m/s")
-        vertical = limits.number("wind_z", wind_z, -limits.MAX_WIND_SPEED, limits.MAX_WIND_SPEED, "m/s")
-        return self.record.append(time, along, vertical)
+        speed = limits.MAX_WIND_SPEED
+        if (type(t) is float and type(wind_x) is float and type(wind_z) is float  # else (bool, numpy): checks
+                and abs(t) <= limits.MAX_ABS_TIME_S and abs(wind_x) <= speed and abs(wind_z) <= speed):
+            # the common case, checked inline (a NaN fails the comparisons): the node appends 50 samples a second
+            time, along, vertical = t, wind_x, wind_z
+        else:  # the checks that name the bad value and its range
+            time = limits.time(t)
+            along = limits.number("wind_x", wind_x, -speed, speed, "m/s")
+            vertical = limits.number("wind_z", wind_z, -speed, speed, "m/s")
+        added = self.record.append(time, along, vertical)
+        if added:
+            self._kernel = None
+        return added
 
     def discard_before(self, t: float) -> None:
         """Forget samples before ``t`` (s), keeping the last one at or before it (interpolation needs it)."""
         self.record.discard_before(t)
+        self._kernel = None
 
     def kernel(self) -> WindKernel:
-        """The record so far as a :class:`WindKernel`, laid on the mean profile (``U(z) - U(z_m)`` added)."""
+        """The record so far as a :class:`WindKernel`, laid on the mean profile (``U(z) - U(z_m)`` added).
+
+        The same kernel object until the record changes (:meth:`append`, :meth:`discard_before`): a step
+        and its telemetry share one, and the stepper knows an unchanged wind by its identity."""
+        if self._kernel is None:
+            self._kernel = self._build_kernel()
+        return self._kernel
+
+    def _build_kernel(self) -> WindKernel:
         return kernel_of(
             self.mean,
             mean_offset=self.mean_wind_x,
