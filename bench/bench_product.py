@@ -383,6 +383,7 @@ OUTPUT_TYPES = {
     "/winch/load": ("geometry_msgs.msg", "WrenchStamped"),
     "/tether/shape": ("nav_msgs.msg", "Path"),
     "/tether/tension": ("std_msgs.msg", "Float64MultiArray"),
+    "/winch/state": ("sensor_msgs.msg", "JointState"),
     "/diagnostics": ("diagnostic_msgs.msg", "DiagnosticArray"),
     "/wind": ("geometry_msgs.msg", "Vector3Stamped"),
 }
@@ -426,6 +427,22 @@ def fig_spectral_table3(args: argparse.Namespace) -> dict[str, Any]:
         "15-17 s (the numpy solver; bench/results_spectral.json: 1.0 / 2.0 / 4.3 s per wind at 21 / 51 / 101 nodes)"
     )
     return result
+
+
+def machine_speed() -> dict[str, Any]:
+    """How fast the host is right now, for figures that scale with it (a node's CPU share): the compiled
+    residual and the whole coupled step of ``bench/bench_step_parts.py``, run just after the measurement.
+    On a quiet host (2026-12-15, bench/results_step_parts.json) they were 4.5 and 78 us."""
+    with tempfile.TemporaryDirectory(prefix="bench_speed_") as tmp:
+        out = Path(tmp) / "parts.json"
+        subprocess.run([sys.executable, str(ROOT / "bench" / "bench_step_parts.py"), "--repeat", "5000",
+                        "--out", str(out)], check=True, capture_output=True, timeout=600)
+        parts = json.loads(out.read_text())["us"]
+    return {
+        "residual_us": round(parts["residual (one evaluation)"], 2),
+        "coupled_step_from_python_us": round(parts["whole step, CoupledSystem.step() from Python"], 1),
+        "quiet_host_2026_12_15_us": {"residual": 4.5, "coupled_step_from_python": 78.1},
+    }
 
 
 def fig_node_cpu(args: argparse.Namespace) -> dict[str, Any]:
@@ -472,6 +489,7 @@ def fig_node_cpu(args: argparse.Namespace) -> dict[str, Any]:
             status = stop_suite(node, gust, listener, logs)
         log_tail = tail((Path(tmp) / "aerostat_node.log").read_text(errors="replace"), 5)
     span = t1 - t0
+    speed = machine_speed()
     rates = {topic: round((counts1.get(topic, 0) - counts0.get(topic, 0)) / span, 2) for topic in OUTPUT_TYPES}
     # /diagnostics comes at 1 Hz: the last one heard before the window and the last one in it
     steps_window = int(diag1.get("steps", 0)) - int(diag0.get("steps", 0)) if diag0 else None
@@ -490,6 +508,8 @@ def fig_node_cpu(args: argparse.Namespace) -> dict[str, Any]:
         "bench_listener_cpu_percent_of_one_core": round(100 * (self1 - self0) / span, 2),
         "aerostat_node_rss_MB": [round(rss0 / 1024, 1), round(rss1 / 1024, 1)] if rss0 and rss1 else None,
         "rates_heard_hz": rates,
+        "not_heard": "/winch/joint_states (the ros2_control view of /winch/state, written only when matched)",
+        "machine_speed_reference": speed,
         "diagnostics_at_window_start": diag0,
         "diagnostics_at_end": diag1,
         "steps_between_those_diagnostics": steps_window,

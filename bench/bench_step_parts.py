@@ -27,7 +27,7 @@ import tether_sim.cable as cable
 import tether_sim.step as step
 from tether_sim.newton import box_lu, box_lu_solve
 from tether_sim.params import load_params
-from tether_sim.system import CoupledSystem
+from tether_sim.system import RECORD_COLUMNS, CoupledSystem
 
 
 @numba.njit
@@ -111,7 +111,7 @@ def main() -> None:
         system.step()
     parts["whole step, CoupledSystem.step() from Python"] = 1e6 * (time.perf_counter() - start) / n
     per_step_iterations = (system.stats.newton_iterations - iterations) / n
-    rows = np.empty((2001, 15))
+    rows = np.empty((2001, len(RECORD_COLUMNS)))
     system.run_recorded(system.time + params.sim.dt * np.arange(1, 3), rows)  # load (or compile) the loop first
     ends = system.time + params.sim.dt * np.arange(1, 2001)
     start = time.perf_counter()

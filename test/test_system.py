@@ -329,3 +329,17 @@ def test_a_subdivided_step_is_the_layered_step_bit_for_bit() -> None:
         assert fast.time == slow.time and np.array_equal(fast.state_vector, slow.state_vector)
     assert fast.stats.subdivisions == slow.stats.subdivisions > 0
     assert fast.stats.newton_iterations == slow.stats.newton_iterations
+
+
+def test_run_recorded_refuses_a_buffer_it_would_overrun() -> None:
+    """The compiled loop writes a row of RECORD_COLUMNS per level unchecked: a narrower or shorter buffer
+    must be refused before it runs (it once corrupted the heap of a benchmark that kept an old width)."""
+    system = CoupledSystem.at_trim(load_params())
+    ends = system.time + 0.1 * np.arange(1, 4)
+    with pytest.raises(ValueError, match=r"rows of shape \(4, 15\)"):
+        system.run_recorded(ends, np.empty((4, 15)))
+    with pytest.raises(ValueError, match="expected at least"):
+        system.run_recorded(ends, np.empty((3, len(RECORD_COLUMNS))))  # 3 steps record levels 1..3: rows 0..3
+    time_before = system.time
+    system.run_recorded(ends, np.empty((4, len(RECORD_COLUMNS))))
+    assert system.time == pytest.approx(time_before + 0.3)

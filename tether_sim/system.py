@@ -537,6 +537,14 @@ class CoupledSystem:
         is then that of the last step taken).
         """
         last = len(step_ends) if last is None else last
+        # the compiled loop writes rows[k + 1 - row_offset] unchecked: a buffer too small would be overrun
+        needed = last + 1 - row_offset
+        if rows.ndim != 2 or rows.shape[1] != len(RECORD_COLUMNS) or (last > first and rows.shape[0] < needed):
+            raise ValueError(f"rows of shape {rows.shape}: expected at least ({needed}, {len(RECORD_COLUMNS)}) "
+                             f"(a row of RECORD_COLUMNS for each level up to {last})")
+        if not 0 <= first <= last <= len(step_ends) or row_offset > first:
+            raise ValueError(f"steps {first}..{last} (row offset {row_offset}): expected 0 <= row offset <= first "
+                             f"<= last <= {len(step_ends)}")
         solver = self._solver
         time_now = np.array([self.time])
         gap = np.array([*self.top_gap, self.top_gap_max])
