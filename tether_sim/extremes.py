@@ -36,6 +36,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .roots import brentq
+
 __all__ = ["EULER_GAMMA", "GumbelFit", "fit_gumbel_mle", "fit_gumbel_moments", "gringorten_positions"]
 
 EULER_GAMMA = 0.5772156649015329
@@ -133,8 +135,6 @@ def fit_gumbel_mle(maxima: Sequence[float]) -> GumbelFit:
     lo, hi = mean_d * 1e-6, mean_d
     while equation(lo) <= 0.0:  # pragma: no cover - a sample that extreme is not a set of maxima
         lo *= 1e-3
-    from scipy.optimize import brentq  # here, not at import (start-up time of every tether-sim command)
-
     scale = float(brentq(equation, lo, hi, xtol=1e-13 * mean_d, rtol=4 * np.finfo(float).eps, maxiter=200))
     location = lowest - scale * math.log(float(np.mean(np.exp(-d / scale))))
     return GumbelFit(location, scale, "mle", int(x.size))

@@ -34,6 +34,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from .jit import compiled
 from .params import AeroParams, HullParams, ParameterError, Params
+from .roots import brentq
 
 __all__ = [
     "HullJacobian",
@@ -651,9 +652,9 @@ def trim(
         if crossed.size:
             k = int(crossed[0])
             lo, hi = sorted((sign * grid[k - 1], sign * grid[k]))
-            from scipy.optimize import brentq  # here, not at import: scipy.optimize costs a tether-only run 0.2-0.5 s
-
-            theta = float(brentq(f, lo, hi, xtol=1e-14, rtol=1e-13, maxiter=200))
+            # scipy's Brent step for step (tether_sim.roots): importing scipy.optimize cost every run,
+            # the node's start among them, 0.2-0.5 s
+            theta = brentq(f, lo, hi, xtol=1e-14, rtol=1e-13, maxiter=200)
     if theta is None:
         return HullTrim(
             u, rho, math.nan, math.nan, math.nan, math.nan, np.full(2, math.nan), np.full(2, math.nan), math.nan,
