@@ -8,7 +8,6 @@ from typing import Any
 from rclpy.duration import Duration
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, LivelinessPolicy, QoSProfile, ReliabilityPolicy
 
-from tether_sim.bag import qos_profile
 from tether_sim.messages import PUBLISHER_DEPTH
 
 __all__ = ["OUTPUT_QOS", "from_bag_qos", "request_qos", "to_bag_qos"]
@@ -34,6 +33,10 @@ def _duration(value: Any) -> dict[str, int]:
 
 def to_bag_qos(profile: QoSProfile) -> dict[str, Any]:
     """An rclpy QoS profile (as a publisher offers it) in rosbag2's metadata-version-9 form."""
+    # here, not at import: only the recorder writes bags, and tether_sim.bag (mcap, rosbags) costs
+    # every node's start about 0.1 s
+    from tether_sim.bag import qos_profile
+
     history = {HistoryPolicy.KEEP_ALL: "keep_all"}.get(profile.history, "keep_last")
     reliability = {ReliabilityPolicy.BEST_EFFORT: "best_effort"}.get(profile.reliability, "reliable")
     durability = {DurabilityPolicy.TRANSIENT_LOCAL: "transient_local"}.get(profile.durability, "volatile")
