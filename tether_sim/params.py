@@ -50,7 +50,12 @@ __all__ = [
 ]
 
 
-class _Yaml12Loader(yaml.SafeLoader):
+# libyaml's parser (C) where PyYAML has it, under the same (Python) resolver and safe constructor: the
+# same documents, and the default file in a tenth of the pure-Python parser's 30 ms (every start of a node)
+_SafeLoader: Any = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+
+
+class _Yaml12Loader(_SafeLoader):
     """PyYAML's safe loader with YAML 1.2 floats (``16.3e9``), as ROS 2's yaml-cpp reads them."""
 
 
