@@ -527,9 +527,16 @@ def default_config_path() -> Path:
     )
 
 
+@functools.cache
+def _type_hints(cls: type) -> dict[str, Any]:
+    """``typing.get_type_hints(cls)``, once per class: the annotations are strings (``from __future__
+    import annotations``), and evaluating them for every section of every load cost a node's start ~10 ms.
+    The dictionary is shared: read it, do not change it."""
+    return typing.get_type_hints(cls)
+
+
 def _section_types() -> dict[str, type]:
-    hints = typing.get_type_hints(Params)
-    return dict(hints)
+    return dict(_type_hints(Params))
 
 
 def _read_ros_parameters(path: Path) -> dict[str, Any]:
@@ -701,7 +708,7 @@ def check_values(
 def _build_section(name: str, cls: type, values: Mapping[str, Any], where: str) -> Any:
     if not isinstance(values, Mapping):
         raise ParameterError(f"{name}: expected a mapping of parameters{where}")
-    hints = typing.get_type_hints(cls)
+    hints = _type_hints(cls)
     known = {f.name: f for f in dataclasses.fields(cls)}
     for key in values:
         if key not in known:
@@ -851,7 +858,7 @@ def parameter_spec(name: str) -> ParameterSpec:
 def _spec_table() -> dict[str, ParameterSpec]:
     specs = {}
     for section, cls in _section_types().items():
-        hints = typing.get_type_hints(cls)
+        hints = _type_hints(cls)
         for f in dataclasses.fields(cls):
             meta = f.metadata
             kind = hints[f.name]
