@@ -197,6 +197,10 @@ class AerostatNode(Node):
                                                       OUTPUT_QOS, event_callbacks=quiet)
         except InvalidTopicNameException as exc:
             raise StartupParameterError(f"winch_joint_command_topic / winch_joint_state_topic: {exc}") from None
+        # fast mode; real time: until the start. Created before the trim: a timer's first call comes one period
+        # (sim.dt) after its creation, which the trim outlasts, so the first tick (and with it step 0 and the first
+        # pose) comes at the executor's first spin instead of a period after the trim
+        self._tick = self.create_timer(self.settings.params.sim.dt, self._on_tick)
         # the trim after the endpoints exist: DDS discovers them (its own threads) while the trim is computed, so
         # a subscriber already up has matched by the time the first pose goes out (no callback runs before
         # __init__ returns and the executor spins)
@@ -211,7 +215,6 @@ class AerostatNode(Node):
         self._realtime = RealTimeLoop(lambda: self.pacer, self._lock, lambda: self._started and not self._stopped(),
                                       self._take_step, self._report_failure, self.context.ok,
                                       before=self._drain_inputs)
-        self._tick = self.create_timer(self.dt, self._on_tick)  # fast mode; real time: until the start
         trim = self.core.simulation.trim
         self.get_logger().info(
             f"{self.settings['mode']} mode, step {self.dt:g} s, trimmed at x = {self.core.x_hull:.1f} m, "
