@@ -10,7 +10,14 @@ STAMP  := $(VENV)/.installed-core
 ROS_STAMP := $(VENV)/.installed-ros
 BENCH_STAMP := $(VENV)/.installed-bench
 
-.PHONY: run test bench bench-moordyn bench-product clean
+.PHONY: run test bench bench-moordyn bench-product bytecode clean
+
+# The project's own packages as bytecode, as a non-editable pip install leaves them: the editable
+# install does not, and where PYTHONDONTWRITEBYTECODE is set (this machine) every start of a node
+# would compile them from source again (about 0.13 s of its start-up). Up-to-date files are skipped.
+PACKAGES := tether_sim tether_sim_ros aerostat_node gust_node recorder_node replay_node winch_controller
+bytecode: $(STAMP)
+	$(PY) -m compileall -q $(PACKAGES)
 
 $(STAMP): requirements.txt requirements-dev.txt requirements-dask.txt setup.py
 	$(PYTHON) -m venv $(VENV)
@@ -29,12 +36,12 @@ $(BENCH_STAMP): requirements-bench.txt $(STAMP)
 
 # The node suite on the reference gust (gust_node + aerostat_node + recorder_node as processes, fast
 # mode: about 10 s after the install), recorded to out/reference_gust.mcap; prints a JSON summary of the bag.
-run: $(ROS_STAMP)
+run: $(ROS_STAMP) bytecode
 	$(PY) -m tether_sim_ros.suite --output out/reference_gust.mcap --duration 60
 
 # TETHER_SIM_REQUIRE_ROS=1: a missing rclpy or message package fails the run instead of skipping the
 # ROS tests (test/conftest.py), so `make test` (and .ci/run) cannot pass without them.
-test: $(ROS_STAMP)
+test: $(ROS_STAMP) bytecode
 	$(VENV)/bin/ruff check .
 	TETHER_SIM_REQUIRE_ROS=1 $(PY) -m pytest -q
 
@@ -50,7 +57,7 @@ bench-moordyn: $(BENCH_STAMP)
 # hours, the test suite), one at a time; records bench/results_product.json. About 50 minutes (the
 # 24 h node-suite run alone takes 35-40);
 # one figure: $(PY) bench/bench_product.py --only NAME (--list names them).
-bench-product: $(ROS_STAMP)
+bench-product: $(ROS_STAMP) bytecode
 	$(PY) bench/bench_product.py
 
 clean:
