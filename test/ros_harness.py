@@ -5,7 +5,8 @@
   them all at the end, also when the test failed, and cleans Fast DDS shared-memory files left by a
   SIGKILL.
 * :class:`Listener` is an rclpy node in its own context, spun in a thread, that records what it
-  hears and waits on conditions with a timeout (never a fixed sleep).
+  hears and waits on conditions with a timeout (never a fixed sleep); :func:`listening` makes one
+  on a graph's domain, subscribed before anything starts, and closes it at the end.
 """
 
 from __future__ import annotations
@@ -18,7 +19,7 @@ import tempfile
 import threading
 import time
 from collections import defaultdict
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -219,3 +220,16 @@ class Listener:
         self.executor.shutdown(timeout_sec=2.0)
         self.node.destroy_node()
         rclpy.try_shutdown(context=self.context)
+
+
+@contextmanager
+def listening(graph: Graph, subscriptions: Mapping[str, type]) -> Iterator[Listener]:
+    """A :class:`Listener` on ``graph``'s domain, subscribed to ``subscriptions`` (topic: message class)
+    before the test starts any node; closed on exit, also when the test failed."""
+    listener = Listener(graph.domain_id)
+    try:
+        for topic, msg_type in subscriptions.items():
+            listener.subscribe(topic, msg_type)
+        yield listener
+    finally:
+        listener.close()

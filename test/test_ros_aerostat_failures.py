@@ -17,7 +17,7 @@ require_ros()  # skipped without ROS; an error under TETHER_SIM_REQUIRE_ROS=1 (m
 
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseStamped, Vector3Stamped
-from ros_harness import Listener, ros_graph, wait_until
+from ros_harness import listening, ros_graph, wait_until
 from std_srvs.srv import Trigger
 
 from tether_sim_ros.qos import OUTPUT_QOS
@@ -30,16 +30,11 @@ def _errors(listener) -> list[str]:
 
 @pytest.fixture(scope="module")
 def failing():
-    with ros_graph() as graph:
-        listener = Listener(graph.domain_id)
-        try:
-            listener.subscribe("/aerostat/pose", PoseStamped)
-            listener.subscribe("/diagnostics", DiagnosticArray)
-            node = graph.start("aerostat_node", "-p", "mode:=realtime", "-p", "sim.newton_max_iterations:=1",
-                               "-p", "sim.max_subdivisions:=0")
-            yield graph, listener, node
-        finally:
-            listener.close()
+    with ros_graph() as graph, listening(graph, {"/aerostat/pose": PoseStamped,
+                                                 "/diagnostics": DiagnosticArray}) as listener:
+        node = graph.start("aerostat_node", "-p", "mode:=realtime", "-p", "sim.newton_max_iterations:=1",
+                           "-p", "sim.max_subdivisions:=0")
+        yield graph, listener, node
 
 
 def test_solver_failure_is_reported_and_the_state_held(failing):

@@ -17,7 +17,7 @@ require_ros()  # skipped without ROS; an error under TETHER_SIM_REQUIRE_ROS=1 (m
 from geometry_msgs.msg import PoseStamped, WrenchStamped
 from nav_msgs.msg import Odometry
 from rclpy.exceptions import InvalidHandle
-from ros_harness import Listener, ros_graph
+from ros_harness import listening, ros_graph
 
 from tether_sim_ros.matching import MatchedEndpoints
 
@@ -64,14 +64,8 @@ _ENDPOINTS = 11
 
 @pytest.fixture(scope="module")
 def running():
-    with ros_graph() as graph:
-        listener = Listener(graph.domain_id)
-        try:
-            listener.subscribe("/aerostat/pose", PoseStamped)
-            node = graph.start("aerostat_node", "-p", "mode:=realtime")
-            yield listener, node
-        finally:
-            listener.close()
+    with ros_graph() as graph, listening(graph, {"/aerostat/pose": PoseStamped}) as listener:
+        yield listener, graph.start("aerostat_node", "-p", "mode:=realtime")
 
 
 def test_a_late_subscriber_hears_every_step_once_matched(running):

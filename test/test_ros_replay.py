@@ -11,7 +11,7 @@ from conftest import require_ros
 require_ros()  # skipped without ROS; an error under TETHER_SIM_REQUIRE_ROS=1 (make test)
 
 from geometry_msgs.msg import PoseStamped
-from ros_harness import Listener, ros_graph
+from ros_harness import listening, ros_graph
 from rosgraph_msgs.msg import Clock
 
 from tether_sim.bag import bag_summary, decode, read_bag, write_offline_bag
@@ -33,21 +33,15 @@ def test_replay_plays_a_bag_with_its_timing_and_clock(tmp_path):
     write_offline_bag(bag, telemetry(), breaking_load=params.tether.breaking_load, dt=params.sim.dt)
     recorded = [decode(m.type, m.data) for m in read_bag(bag, ["/aerostat/pose"])]
     summary = bag_summary(bag)
-    with ros_graph() as graph:
-        listener = Listener(graph.domain_id)
-        try:
-            listener.subscribe("/aerostat/pose", PoseStamped)
-            listener.subscribe("/clock", Clock)
-            replay = graph.start("replay_node", "-p", f"input:={bag}", "-p", "rate:=2.0",
-                                 "-p", "topics:=[/aerostat/pose]", "-p", "wait_for_subscribers:=1")
-            assert replay.popen.wait(timeout=60) == 0, replay.text()
-            assert "played 31 messages" in replay.text()
-            assert listener.wait_count("/aerostat/pose", len(recorded), timeout=5.0)
-            with listener.lock:
-                poses = list(listener.messages["/aerostat/pose"])
-                clocks = [r.msg.clock.sec + r.msg.clock.nanosec * 1e-9 for r in listener.messages["/clock"]]
-        finally:
-            listener.close()
+    with ros_graph() as graph, listening(graph, {"/aerostat/pose": PoseStamped, "/clock": Clock}) as listener:
+        replay = graph.start("replay_node", "-p", f"input:={bag}", "-p", "rate:=2.0",
+                             "-p", "topics:=[/aerostat/pose]", "-p", "wait_for_subscribers:=1")
+        assert replay.popen.wait(timeout=60) == 0, replay.text()
+        assert "played 31 messages" in replay.text()
+        assert listener.wait_count("/aerostat/pose", len(recorded), timeout=5.0)
+        with listener.lock:
+            poses = list(listener.messages["/aerostat/pose"])
+            clocks = [r.msg.clock.sec + r.msg.clock.nanosec * 1e-9 for r in listener.messages["/clock"]]
     assert len(poses) == len(recorded)
     for got, want in zip(poses, recorded, strict=True):
         assert got.msg.header.stamp.sec == want.header.stamp.sec

@@ -26,7 +26,7 @@ require_ros()  # skipped without ROS; an error under TETHER_SIM_REQUIRE_ROS=1 (m
 from geometry_msgs.msg import Vector3Stamped
 from rcl_interfaces.srv import DescribeParameters, SetParameters
 from rclpy.parameter import Parameter
-from ros_harness import ROOT, Listener, ros_graph, wait_until
+from ros_harness import ROOT, listening, ros_graph, wait_until
 from std_srvs.srv import Trigger
 
 from tether_sim.bag import bag_summary
@@ -47,26 +47,21 @@ def stamp_s(msg) -> float:
 
 @pytest.fixture(scope="module")
 def suite():
-    with ros_graph() as graph:
-        listener = Listener(graph.domain_id)
-        try:
-            for info in LIVE_TOPICS:
-                listener.subscribe(info.topic, message_class(info.type))
-            bag = graph.workdir / "live.mcap"
-            recorder = graph.start("recorder_node", "-p", f"output:={bag}")
-            gust = graph.start("gust_node", "-p", "gust.start:=1.0", "-p", "wait_for_subscribers:=3")
-            aerostat = graph.start(
-                "aerostat_node",
-                "--params-file",
-                str(ROOT / "config" / "kari_32m.yaml"),
-                "-p",
-                "wait_for_subscribers:=2",
-            )
-            assert listener.wait_count("/aerostat/pose", 1, timeout=40.0), aerostat.text()
-            yield SimpleNamespace(graph=graph, listener=listener, recorder=recorder, gust=gust, aerostat=aerostat,
-                                  bag=bag)
-        finally:
-            listener.close()
+    live = {info.topic: message_class(info.type) for info in LIVE_TOPICS}
+    with ros_graph() as graph, listening(graph, live) as listener:
+        bag = graph.workdir / "live.mcap"
+        recorder = graph.start("recorder_node", "-p", f"output:={bag}")
+        gust = graph.start("gust_node", "-p", "gust.start:=1.0", "-p", "wait_for_subscribers:=3")
+        aerostat = graph.start(
+            "aerostat_node",
+            "--params-file",
+            str(ROOT / "config" / "kari_32m.yaml"),
+            "-p",
+            "wait_for_subscribers:=2",
+        )
+        assert listener.wait_count("/aerostat/pose", 1, timeout=40.0), aerostat.text()
+        yield SimpleNamespace(graph=graph, listener=listener, recorder=recorder, gust=gust, aerostat=aerostat,
+                              bag=bag)
 
 
 def test_every_topic_with_its_type_and_rate(suite):

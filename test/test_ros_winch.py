@@ -43,7 +43,7 @@ from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseStamped, WrenchStamped
 from rcl_interfaces.srv import SetParameters
 from rclpy.parameter import Parameter
-from ros_harness import BIN, ROOT, Listener, ros_graph, wait_until
+from ros_harness import BIN, ROOT, Listener, listening, ros_graph, wait_until
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
 from std_srvs.srv import Trigger
@@ -89,22 +89,16 @@ class Commander:
 
 @pytest.fixture(scope="module")
 def loop():
-    with ros_graph() as graph:
-        listener = Listener(graph.domain_id)
-        try:
-            for topic, cls in (("/winch/state", JointState), ("/winch/joint_states", JointState),
-                               ("/winch/load", WrenchStamped), ("/diagnostics", DiagnosticArray),
-                               ("/aerostat/pose", PoseStamped)):
-                listener.subscribe(topic, cls)
-            gust = graph.start("gust_node", "-p", "model:=steady", "-p", "wait_for_subscribers:=1")
-            aerostat = graph.start("aerostat_node", "-p", "mode:=realtime")
-            assert listener.wait_count("/winch/state", 1, timeout=40.0), aerostat.text() + gust.text()
-            commander = Commander(listener)
-            assert wait_until(lambda: commander.publisher.get_subscription_count() >= 1
-                              and commander.joint_publisher.get_subscription_count() >= 1, 10.0)
-            yield SimpleNamespace(graph=graph, listener=listener, aerostat=aerostat, commander=commander)
-        finally:
-            listener.close()
+    heard = {"/winch/state": JointState, "/winch/joint_states": JointState, "/winch/load": WrenchStamped,
+             "/diagnostics": DiagnosticArray, "/aerostat/pose": PoseStamped}
+    with ros_graph() as graph, listening(graph, heard) as listener:
+        gust = graph.start("gust_node", "-p", "model:=steady", "-p", "wait_for_subscribers:=1")
+        aerostat = graph.start("aerostat_node", "-p", "mode:=realtime")
+        assert listener.wait_count("/winch/state", 1, timeout=40.0), aerostat.text() + gust.text()
+        commander = Commander(listener)
+        assert wait_until(lambda: commander.publisher.get_subscription_count() >= 1
+                          and commander.joint_publisher.get_subscription_count() >= 1, 10.0)
+        yield SimpleNamespace(graph=graph, listener=listener, aerostat=aerostat, commander=commander)
 
 
 def states(listener: Listener, start: int = 0) -> list[JointState]:
