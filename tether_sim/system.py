@@ -494,7 +494,8 @@ class CoupledSystem:
         positions_into(self.Y, self._cable_constants[C_DS], x, z)
         gap_x, gap_z = ct_x - float(x[-1]), ct_z - float(z[-1])
         self.top_gap = np.array((gap_x, gap_z))
-        self.top_gap_max = max(self.top_gap_max, math.hypot(gap_x, gap_z))
+        # np.hypot (C's hypot), not math.hypot, whose own algorithm can differ in the last bit
+        self.top_gap_max = max(self.top_gap_max, float(np.hypot(gap_x, gap_z)))
         return self.top_gap / self.sim.position_correction_time
 
     def _subdivide(self, failure: StepFailureError, t_old: float, t_new: float, correction: Array,
