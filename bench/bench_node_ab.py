@@ -61,38 +61,17 @@ def main() -> int:
             return 2
     load_before = product.load()
     with product.ros_domain() as (domain, env):
-        listener = product.Listener(domain)
-        for topic in product.OUTPUT_TYPES:
-            listener.subscribe(topic, product.msg_type(topic))
-        gust = subprocess.Popen([str(product.BIN / "gust_node"), "--ros-args", "-p", "model:=turbulence",
-                                 "-p", "sim.dt:=0.02"], env=env, stdout=subprocess.DEVNULL,
-                                stderr=subprocess.STDOUT)
+        listener, gust = product.listener_and_gust(domain, env)
         nodes = [subprocess.Popen(node_command(tree, i), env=dict(env, PYTHONPATH=str(tree)),
                                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
                  for i, tree in enumerate(trees)]
         try:
-            # both publish on the same topics: 100 poses a second once both step (a tree's first start compiles first)
-            deadline = time.monotonic() + 600.0
-            while True:
-                before = listener.counts.get("/aerostat/pose", 0)
-                listener.wait_for(lambda: False, 2.0)
-                if listener.counts.get("/aerostat/pose", 0) - before >= 180:
-                    break
-                if time.monotonic() > deadline or any(n.poll() is not None for n in nodes):
-                    raise RuntimeError("the two nodes did not both publish poses at 50 Hz within 600 s")
-            listener.wait_for(lambda: False, 3.0)  # settle
-            shares: list[tuple[float, float]] = []
-            for k in range(args.windows):
-                cpu0 = [product.cpu_s(n.pid) for n in nodes]
-                t0 = time.monotonic()
-                listener.wait_for(lambda: any(n.poll() is not None for n in nodes), args.window)
-                cpu1 = [product.cpu_s(n.pid) for n in nodes]
-                span = time.monotonic() - t0
-                if any(n.poll() is not None for n in nodes) or None in cpu0 + cpu1:
-                    raise RuntimeError("a node stopped during the measurement")
-                a, b = (100.0 * (c1 - c0) / span for c0, c1 in zip(cpu0, cpu1, strict=True))
-                shares.append((a, b))
-                print(f"window {k}: A {a:.2f} %  B {b:.2f} %  B/A {b / a:.3f}", flush=True)
+            product.wait_until_both_publish(listener, nodes)  # same topics: 100 poses a second once both step
+
+            def report(k: int, pair: list[float]) -> None:
+                print(f"window {k}: A {pair[0]:.2f} %  B {pair[1]:.2f} %  B/A {pair[1] / pair[0]:.3f}", flush=True)
+
+            shares = product.cpu_windows(listener, nodes, args.window, args.windows, report)
         finally:
             for node in nodes:
                 product.stop(node)

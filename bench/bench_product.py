@@ -365,6 +365,52 @@ def stop_suite(node: subprocess.Popen[bytes], gust: subprocess.Popen[bytes], lis
     return status
 
 
+def listener_and_gust(domain: int, env: dict[str, str]) -> tuple[Listener, subprocess.Popen[bytes]]:
+    """A listener on every output of the suite and a ``gust_node`` feeding turbulence at 50 Hz
+    (``sim.dt`` 0.02 s), in ``domain``: the set-up of the side-by-side node benchmarks."""
+    listener = Listener(domain)
+    for topic in OUTPUT_TYPES:
+        listener.subscribe(topic, msg_type(topic))
+    gust = subprocess.Popen([str(BIN / "gust_node"), "--ros-args", "-p", "model:=turbulence", "-p", "sim.dt:=0.02"],
+                            env=env, stdout=subprocess.DEVNULL, stderr=subprocess.STDOUT)
+    return listener, gust
+
+
+def wait_until_both_publish(listener: Listener, processes: Sequence[subprocess.Popen[bytes]],
+                            timeout: float = 600.0) -> None:
+    """Wait until two processes that both write ``/aerostat/pose`` at 50 Hz both do (100 poses a second
+    heard; a node never run before compiles first), then 3 s more; RuntimeError if one stops or the
+    ``timeout`` (s) passes first."""
+    deadline = time.monotonic() + timeout
+    while True:
+        before = listener.counts.get("/aerostat/pose", 0)
+        listener.wait_for(lambda: False, 2.0)
+        if listener.counts.get("/aerostat/pose", 0) - before >= 180:
+            break
+        if time.monotonic() > deadline or any(p.poll() is not None for p in processes):
+            raise RuntimeError(f"the two processes did not both publish poses at 50 Hz within {timeout:g} s")
+    listener.wait_for(lambda: False, 3.0)  # settle
+
+
+def cpu_windows(listener: Listener, processes: Sequence[subprocess.Popen[bytes]], window: float,
+                windows: int, report: Callable[[int, list[float]], None]) -> list[list[float]]:
+    """Each process's CPU share (% of one core, ``/proc/PID/stat``) over ``windows`` consecutive windows of
+    ``window`` s; ``report(k, shares)`` after each. RuntimeError if a process stops meanwhile."""
+    result: list[list[float]] = []
+    for k in range(windows):
+        cpu0 = [cpu_s(p.pid) for p in processes]
+        t0 = time.monotonic()
+        listener.wait_for(lambda: any(p.poll() is not None for p in processes), window)
+        cpu1 = [cpu_s(p.pid) for p in processes]
+        span = time.monotonic() - t0
+        if any(p.poll() is not None for p in processes) or None in cpu0 + cpu1:
+            raise RuntimeError("a process stopped during the measurement")
+        shares = [100.0 * (c1 - c0) / span for c0, c1 in zip(cpu0, cpu1, strict=True)]  # type: ignore[operator]
+        result.append(shares)
+        report(k, shares)
+    return result
+
+
 def simulator_values(msg: Any) -> dict[str, str]:
     """The key/value pairs of the ``aerostat_node: simulator`` status, with its message and level."""
     for status in msg.status:
@@ -634,8 +680,10 @@ def fig_realtime_winch(args: argparse.Namespace) -> dict[str, Any]:
     }
 
 
-def node_startup(env: dict[str, str], domain: int, cache: Path, complete_cache: bool = False) -> dict[str, Any]:
-    """Spawn ``aerostat_node`` in real time and time it to the first ``/aerostat/pose``; stop it (SIGINT).
+def node_startup(env: dict[str, str], domain: int, cache: Path, complete_cache: bool = False,
+                 command: Sequence[str] | None = None) -> dict[str, Any]:
+    """Spawn ``aerostat_node`` in real time (or ``command``, another process that publishes ``/aerostat/pose``)
+    and time it to the first ``/aerostat/pose``; stop it (SIGINT).
 
     ``complete_cache`` (the cold run): keep it running until it has published 20 poses, i.e. taken its first
     steps. numba compiles lazily: the step's functions are compiled at the first step, after the first pose,
@@ -650,7 +698,7 @@ def node_startup(env: dict[str, str], domain: int, cache: Path, complete_cache: 
             load_before = load()
             spawned = time.monotonic()
             node = subprocess.Popen(
-                [str(BIN / "aerostat_node"), "--ros-args", "-p", "mode:=realtime"],
+                list(command) if command else [str(BIN / "aerostat_node"), "--ros-args", "-p", "mode:=realtime"],
                 stdout=log,
                 stderr=subprocess.STDOUT,
                 env=env,
