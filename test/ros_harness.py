@@ -71,9 +71,14 @@ class NodeProcess:
         try:
             return self.popen.wait(timeout=timeout)
         except subprocess.TimeoutExpired:
+            # a hung node: its threads' Python stacks first (SIGUSR1: faulthandler, see run_node), into its log
+            self.popen.send_signal(signal.SIGUSR1)
+            wait_until(lambda: "most recent call first" in self.text(), 5.0)
             self.popen.kill()
             self.popen.wait(timeout=5.0)
-            raise AssertionError(f"{self.name} did not stop within {timeout} s after signal {sig}") from None
+            log = "\n".join(self.text().splitlines()[-60:])
+            raise AssertionError(f"{self.name} did not stop within {timeout} s after signal {sig}; "
+                                 f"the end of its log:\n{log}") from None
 
 
 @dataclass

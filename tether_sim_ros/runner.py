@@ -3,10 +3,12 @@
 Exit status: 0 after Ctrl-C, SIGTERM or a node that finished its run (``duration``); 2 for an
 invalid parameter at start (:class:`~tether_sim_ros.parameters.StartupParameterError`, one line on
 stderr naming it); 1 when the node cannot start for another reason (:class:`StartupError`).
+SIGUSR1 prints every thread's Python stack to stderr (:mod:`faulthandler`), for a node that seems hung.
 """
 
 from __future__ import annotations
 
+import faulthandler
 import signal
 import sys
 from collections.abc import Callable, Sequence
@@ -55,6 +57,8 @@ def run_node(
     before shutdown.
     """
     options = SignalHandlerOptions.NO if own_signals else SignalHandlerOptions.ALL
+    if hasattr(signal, "SIGUSR1"):  # a hung node prints every thread's Python stack to stderr on SIGUSR1
+        faulthandler.register(signal.SIGUSR1, all_threads=True)
     rclpy.init(args=None if args is None else list(args), signal_handler_options=options)
     node: Any = None
     executor = SingleThreadedExecutor()
