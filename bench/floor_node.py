@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """The floor under ``aerostat_node``: a process that does only what any Python node with its interface must.
 
-Benchmark-only (``bench/bench_floors.py`` runs it); it imports nothing of tether_sim. Two modes:
+Benchmark-only (``bench/bench_floors.py`` runs it); of this project it imports only the suite's QoS
+(``tether_sim_ros.qos.OUTPUT_QOS``, in ``--publish``). Two modes:
 
 * ``--startup``: the start-up floor of the stack the node stands on. It imports numpy, numba and
   rclpy with the message packages of the node's outputs, calls one ``numba.njit(cache=True)``
@@ -124,12 +125,13 @@ def run_publish() -> int:
     from geometry_msgs.msg import PoseStamped, TwistStamped, Vector3Stamped, WrenchStamped
     from nav_msgs.msg import Odometry
     from nav_msgs.msg import Path as PathMsg
-    from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
     from sensor_msgs.msg import JointState
     from std_msgs.msg import Float64, Float64MultiArray
 
-    qos = QoSProfile(depth=100, history=HistoryPolicy.KEEP_LAST, reliability=ReliabilityPolicy.RELIABLE,
-                     durability=DurabilityPolicy.VOLATILE)
+    from tether_sim_ros.qos import OUTPUT_QOS  # the node's own profile (one home for it)
+
+    qos = OUTPUT_QOS
+
     rclpy.init()
     node = rclpy.create_node("floor_node")
     types = {"aerostat/pose": PoseStamped, "aerostat/twist": TwistStamped, "aerostat/odom": Odometry,
