@@ -81,7 +81,16 @@ def test_sweep_writes_runs_conditions_and_the_design_load(pool_sweep: tuple[Path
         assert 0.0 < float(row["tether_clearance_min_m"]) < float(row["hull_altitude_min_m"])
         assert row["below_anchor_steps"] == "0" and row["sim.newton_max_iterations"] == "10"
     assert runs[2]["error"].startswith("CoupledSolverError: coupled Newton iteration did not converge")
-    assert runs[2]["tension_top_max_N"] == "" and runs[2]["sim.newton_max_iterations"] == "1"
+    # a failed run keeps what it reached: here only the trimmed level (the first step failed), so its extremes are
+    # the trim's; it says what ended it and the command that runs it again
+    starved_run = runs[2]
+    assert starved_run["sim.newton_max_iterations"] == "1" and starved_run["event"] == "solver_failure"
+    assert float(starved_run["tension_top_max_N"]) == float(starved_run["tension_top_min_N"]) \
+        == pytest.approx(float(starved_run["tension_top_trim_N"]), rel=1e-12)
+    assert float(starved_run["ended_at_s"]) == 0.0
+    assert starved_run["reproduce"].startswith("tether-sim turbulence --out OUT ")
+    assert "--set sim.newton_max_iterations=1" in starved_run["reproduce"]
+    assert "--set turbulence.seed=5" in starved_run["reproduce"]
     conditions = _read_csv(out / "conditions.csv")
     assert [c["condition"] for c in conditions] == ["U17.5_s0.9", "starved"]
     flying, starved = conditions
@@ -114,7 +123,8 @@ def test_csv_spec_reads_like_the_yaml(tmp_path: Path) -> None:
     ("text", "name", "fragment"),
     [
         ("conditions:\n  - {windd: 17.5}\n", "spec.yaml",
-         "condition 1: unknown key 'windd'; allowed: name, wind, sigma, duration, seed_base, seeds, or a parameter"),
+         "condition 1: unknown key 'windd'; allowed: name, wind, sigma, duration, seed_base, seeds, study, "
+         "winch_profile, or a parameter"),
         ("conditions:\n  - {wind: 17.5, sigma: -1}\n", "spec.yaml",
          "condition 1: sigma: turbulence.sigma = -1.0: expected a number in [0, 20]"),
         ("conditions:\n  - {wind: 17.5, sigma: 0}\n", "spec.yaml", "sigma = 0: expected a gust intensity in (0, 20]"),

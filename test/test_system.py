@@ -3,10 +3,10 @@
 from __future__ import annotations
 
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
+from tether_checks import LOW_FLYING_HULL
 
 from tether_sim.cable import CableProperties
 from tether_sim.params import load_params, with_overrides
@@ -54,11 +54,10 @@ def test_trim_tracks_the_wind() -> None:
 def test_blown_down_tether_is_refused_clearly_without_a_ground() -> None:
     """Without a ground (the note's model, ``sim.below_anchor: fail``) a hull that cannot hold its tether
     above the anchor is reported, not returned through the ground."""
-    # the note-trim preset flies low (a near-zero trim angle makes little lift): at 40 m/s its tether
-    # would leave the anchor downwards
-    preset = Path(__file__).resolve().parent.parent / "config" / "kari_32m_note_trim.yaml"
+    # a hull that flies low (a near-zero trim angle makes little lift): at 40 m/s its tether would leave
+    # the anchor downwards
     with pytest.raises(TrimError, match=r"blown down: at wind 40 m/s .* below it"):
-        solve_trim(load_params(preset, {"wind.speed": 40.0, "sim.below_anchor": "fail"}))
+        solve_trim(load_params(None, {**LOW_FLYING_HULL, "wind.speed": 40.0, "sim.below_anchor": "fail"}))
 
 
 def test_blown_down_tether_lies_on_the_ground_and_starts_at_rest() -> None:
@@ -66,8 +65,7 @@ def test_blown_down_tether_lies_on_the_ground_and_starts_at_rest() -> None:
     no node sinks below the resting level by more than the contact's static deflection, the anchor angle is
     zero (the grounded stretch is horizontal), and a coupled run from it stays put (the trim is the
     discrete equilibrium of the contact model too: drift at round-off, < 1e-9 m/s and 1e-9 rad)."""
-    preset = Path(__file__).resolve().parent.parent / "config" / "kari_32m_note_trim.yaml"
-    params = load_params(preset, {"wind.speed": 40.0})
+    params = load_params(None, {**LOW_FLYING_HULL, "wind.speed": 40.0})
     trim = solve_trim(params)
     props = CableProperties.from_params(params)
     assert props.ground is not None

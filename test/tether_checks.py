@@ -41,3 +41,12 @@ def central_difference_jacobian(Y_new: np.ndarray, old: OldLevel, env: object, p
         columns.append((residual(plus.reshape(-1, 4), old, env, props, dt, theta, velocity, reel)
                         - residual(minus.reshape(-1, 4), old, env, props, dt, theta, velocity, reel)) / (2 * h))
     return np.column_stack(columns)
+
+
+LOW_FLYING_HULL = {
+    "hull.cg_aft": 14.67, "hull.cg_below": 5.44, "hull.cm_aft": 14.32, "hull.cm_below": 3.28,
+    "hull.ct_aft": 12.28, "hull.ct_below": -5.74, "aero.rate_terms": "none",
+}
+"""A hull that flies low: its confluence point 5.74 m above the axis, 1.5 m forward of the CB, trims near
+0.2 deg at 32.5 m/s (little lift), so its tether is blown down to about 157 m there (and below the anchor,
+without a ground, at 40 m/s): the state the ground-contact, blow-down and ground-strike tests need."""

@@ -14,6 +14,7 @@ import json
 import math
 import os
 import sys
+import warnings
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
@@ -26,6 +27,7 @@ from .params import ParameterError, Params, flatten, load_params, parameter_spec
 from .scenarios import PrescribedMotion, Statistics, run_prescribed_motion, static_cable
 from .simulation import GroundClearanceError
 from .statics import StaticsError
+from .studies import RunFailedError
 from .sweep import SpecError
 from .system import CoupledSolverError, TrimError
 
@@ -34,6 +36,10 @@ PROG = "tether-sim"
 
 class UsageError(Exception):
     """A command-line argument is invalid (exit status 2)."""
+
+
+class RunEndedError(Exception):
+    """A run ended part-way (a ground strike, a solver failure) after its outputs were written (exit status 1)."""
 
 
 def _finite(text: str) -> float:
@@ -421,13 +427,28 @@ def _run_and_write(args: argparse.Namespace, params: Params, name: str,
     recorded: list[Any] = []
     sink = recorded.append if args.bag else None
     with fraction_bar(name, args.duration) as bar:
-        result = run(bar, sink)
+        result, failure = _result_or_failure(lambda: run(bar, sink))
     _write_csv(out / "timeseries.csv", result)
     _write_json(out / "summary.json", result.summary)
     plot(result, out / figure)
     if args.bag:
         result.summary["bag"] = _write_bag(args.bag, recorded, params)
+    _raise_failure(failure, out)
     return result.summary
+
+
+def _result_or_failure(run: Callable[[], Any]) -> tuple[Any, Exception | None]:
+    """``run()``'s result, or, for a run that ended part-way, what it computed up to then and the failure."""
+    try:
+        return run(), None
+    except RunFailedError as exc:
+        return exc.result, exc
+
+
+def _raise_failure(failure: Exception | None, out: Path) -> None:
+    """After a failed run's partial outputs are written: its one line (exit status 1)."""
+    if failure is not None:
+        raise RunEndedError(f"{failure}; what was computed up to then is in {out}/")
 
 
 def _cmd_winch(args: argparse.Namespace) -> dict[str, Any]:
@@ -480,13 +501,15 @@ def _cmd_turbulence(args: argparse.Namespace) -> dict[str, Any]:
     if args.seeds == 1:
         recorded: list[Any] = []
         with fraction_bar(f"turbulence seed {seed}", duration) as bar:
-            result = run_turbulence(params, progress=bar, telemetry_sink=recorded.append if args.bag else None,
-                                    record_every=_record_every(args, params))
+            result, failure = _result_or_failure(lambda: run_turbulence(
+                params, progress=bar, telemetry_sink=recorded.append if args.bag else None,
+                record_every=_record_every(args, params)))
         if args.bag:
             result.summary["bag"] = _write_bag(args.bag, recorded, params)
         _write_csv(out / "timeseries.csv", result)
         _write_json(out / "summary.json", result.summary)
         plot_turbulence(result, out / "turbulence.png")
+        _raise_failure(failure, out)
         return result.summary
     seeds = [seed + k for k in range(args.seeds)]
     results = run_turbulence_seeds(params, seeds, args.jobs, scheduler=args.scheduler)
@@ -514,7 +537,8 @@ def _cmd_table3(args: argparse.Namespace) -> dict[str, Any]:
     columns = ["gust_sigma_target_mps", "wind_mps", "gust_sigma_simulated_mps", "tension_top_mean_N",
                "tension_top_std_N", "published_gust_sigma_simulated_mps", "published_tension_top_mean_N",
                "published_tension_top_std_N", "tension_top_trim_N", "tension_top_max_N", "tension_top_min_N",
-               "tension_ground_mean_N", "tension_ground_std_N", "wall_time_s", "error"]
+               "tension_ground_mean_N", "tension_ground_std_N", "altitude_trim_m", "hull_altitude_min_m",
+               "hull_clearance_min_m", "wall_time_s", "event", "error", "reproduce"]
     for row in rows:
         published = TABLE3_PUBLISHED.get((row["gust_sigma_target_mps"], row["wind_mps"]))
         if published:
@@ -526,7 +550,8 @@ def _cmd_table3(args: argparse.Namespace) -> dict[str, Any]:
         writer.writerows(rows)
     _write_json(out / "table3.json", rows)
     plot_table3(rows, out / "table3.png")
-    return {"rows": len(rows), "failed": sum("error" in r for r in rows), "out": str(out)}
+    return {"rows": len(rows), "failed": sum(bool(r["error"]) for r in rows),
+            "ground_strikes": sum(r.get("event") == "ground_strike" for r in rows), "out": str(out)}
 
 
 def _spectral_summary(estimate: Any) -> dict[str, Any]:
@@ -749,8 +774,16 @@ def _print_human(summary: dict[str, Any]) -> None:
             print(f"{key:28s} {value}")
 
 
+def _warning_line(message: Warning | str, category: type[Warning], filename: str, lineno: int,
+                  line: str | None = None) -> str:
+    """A warning as the command line's one line on stderr (not Python's source-line form)."""
+    del filename, lineno, line
+    return f"{PROG}: warning: {message}\n"
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``tether-sim``; returns the exit status."""
+    warnings.formatwarning = _warning_line  # type: ignore[assignment]
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
@@ -758,8 +791,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     except (UsageError, ParameterError, SpecError, DaskUnavailableError, SchedulerAddressError) as exc:
         print(f"{PROG}: error: {exc}", file=sys.stderr)
         return 2
-    except (StaticsError, CableSolverError, CoupledSolverError, TrimError, GroundClearanceError, ValueError,
-            SchedulerError) as exc:
+    except (StaticsError, CableSolverError, CoupledSolverError, TrimError, GroundClearanceError, RunEndedError,
+            RunFailedError, ValueError, SchedulerError) as exc:
         print(f"{PROG}: error: {exc}", file=sys.stderr)
         return 1
     if summary is not None:

@@ -59,8 +59,8 @@ _DEG = 180.0 / math.pi
 # Indices of HullModel.constants(), the hull as compiled code sees it.
 (H_GRAVITY, H_WEIGHT, H_BUOYANCY, H_MASS_X, H_MASS_Z, H_INERTIA, H_AREA, H_LENGTH, H_NOSE_X, H_NOSE_Z, H_CG_X,
  H_CG_Z, H_CB_X, H_CB_Z, H_CT_X, H_CT_Z, H_CN0, H_CN1, H_CA0, H_CA1, H_CA2, H_CM0, H_CM1, H_ALPHA_MIN,
- H_ALPHA_MAX, H_FIN_K, H_FIN_X) = range(27)
-HULL_CONSTANTS = 27
+ H_ALPHA_MAX, H_FIN_K, H_FIN_X, H_ENVELOPE_X, H_ENVELOPE_Z, H_SEMI_LENGTH, H_RADIUS) = range(31)
+HULL_CONSTANTS = 31
 
 # ---------------------------------------------------------------------------------------------
 # The model's numbers
@@ -102,6 +102,11 @@ class HullModel:
     fin_factor: float = 0.0
     #: m, body x of the fins' aerodynamic centre from the CM (negative: aft of it)
     fin_x: float = 0.0
+    #: m, the envelope's centre from the CM (body axes): the extent of the hull for its ground clearance
+    #: (:func:`hull_lowest_point_at`) is the prolate spheroid of the hull's length and maximum diameter
+    r_envelope: tuple[float, float] = (0.0, 0.0)
+    semi_length: float = 0.0  #: m, half the hull length: the spheroid's semi-axis along the hull axis
+    radius: float = 0.0  #: m, half the maximum diameter: the spheroid's equatorial radius
 
     @classmethod
     def from_sections(cls, hull: HullParams, aero: AeroParams, gravity: float) -> HullModel:
@@ -138,6 +143,9 @@ class HullModel:
             alpha_max=aero.alpha_max,
             fin_factor=fin_factor(aero),
             fin_x=-(aero.fin_aft - hull.cm_aft),
+            r_envelope=vec(0.5 * hull.length, 0.0),
+            semi_length=0.5 * hull.length,
+            radius=0.5 * hull.diameter,
         )
 
     @classmethod
@@ -152,7 +160,8 @@ class HullModel:
             cached = np.array([
                 self.gravity, self.weight, self.buoyancy, self.mass_x, self.mass_z, self.inertia, self.area,
                 self.length, *self.r_nose, *self.r_cg, *self.r_cb, *self.r_ct, *self.cn, *self.ca, *self.cm,
-                self.alpha_min, self.alpha_max, self.fin_factor, self.fin_x,
+                self.alpha_min, self.alpha_max, self.fin_factor, self.fin_x, *self.r_envelope, self.semi_length,
+                self.radius,
             ], dtype=float)
             object.__setattr__(self, "_constants", cached)
         return cached
@@ -491,6 +500,25 @@ def confluence_point_at(h: NDArray[np.float64], X: NDArray[np.float64]) -> tuple
     ox, oz = rotate(c, s, rx, rz, False)
     vx, vz = rotate(c, s, X[3] + X[5] * rz, X[4] - X[5] * rx, False)
     return X[0] + ox, X[1] + oz, vx, vz
+
+
+@compiled
+def hull_lowest_point_at(h: NDArray[np.float64], X: NDArray[np.float64]) -> float:
+    """Height (m, ground frame, above the anchor) of the lowest point of the hull at state ``X``.
+
+    The hull is its envelope, taken as the prolate spheroid of the hull's length and maximum diameter
+    centred at half length on the axis, and the confluence point below it (the bridle's apex). A
+    spheroid of semi-axes ``a`` (along the axis, unit vector ``e`` in the ground frame) and ``b``
+    reaches ``sqrt(a^2 e_z^2 + b^2 (1 - e_z^2))`` below its centre. The fins are not included (their
+    planform is not known): they add nothing below the envelope at small pitch.
+    """
+    c, s = math.cos(X[2]), math.sin(X[2])
+    _, centre_z = rotate(c, s, h[H_ENVELOPE_X], h[H_ENVELOPE_Z], False)
+    _, axis_z = rotate(c, s, 1.0, 0.0, False)
+    a, b = h[H_SEMI_LENGTH], h[H_RADIUS]
+    envelope = X[1] + centre_z - math.sqrt(a * a * axis_z * axis_z + b * b * (1.0 - axis_z * axis_z))
+    _, ct_z = rotate(c, s, h[H_CT_X], h[H_CT_Z], False)
+    return min(envelope, X[1] + ct_z)
 
 
 @compiled

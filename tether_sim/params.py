@@ -810,6 +810,28 @@ def load_params(
     return params_from_tree(tree, where)
 
 
+def differences(params: Params, base: Params | None = None) -> dict[str, Any]:
+    """The dotted keys whose values in ``params`` differ from ``base`` (default: the shipped defaults),
+    with their values: what ``with_overrides(base, ...)`` needs to rebuild ``params`` exactly."""
+    base = load_params() if base is None else base
+    ours = {name: flatten(dataclasses.asdict(getattr(params, name)), f"{name}.") for name in _section_types()}
+    theirs = {name: flatten(dataclasses.asdict(getattr(base, name)), f"{name}.") for name in _section_types()}
+    return {key: value for name in ours for key, value in ours[name].items() if theirs[name].get(key) != value}
+
+
+def override_text(key: str, value: Any) -> str:
+    """``key=value`` that :func:`parse_override` reads back as ``value`` exactly (floats by ``repr``)."""
+    if isinstance(value, bool):
+        shown = "true" if value else "false"
+    elif isinstance(value, float):
+        shown = repr(value)
+    elif isinstance(value, (list, tuple)):
+        shown = "[" + ", ".join(str(v) for v in value) + "]"
+    else:
+        shown = str(value)
+    return f"{key}={shown}"
+
+
 def with_overrides(params: Params, overrides: Mapping[str, Any]) -> Params:
     """A copy of ``params`` with dotted keys replaced, validated like a file."""
     tree = {name: dataclasses.asdict(getattr(params, name)) for name in _section_types()}

@@ -165,7 +165,7 @@ def plot_table3(rows: Sequence[dict[str, Any]], path: Path, label: str = "") -> 
     """Mean and standard deviation of the tether reaction, ours against the note's published rows."""
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.5))
     for sigma, marker in ((0.9, "o"), (1.7, "v"), (2.5, "s"), (3.3, "^"), (4.1, "D")):
-        mine = [r for r in rows if r["gust_sigma_target_mps"] == sigma and "error" not in r]
+        mine = [r for r in rows if r["gust_sigma_target_mps"] == sigma and not r.get("error")]
         if not mine:
             continue
         winds = [r["wind_mps"] for r in mine]

@@ -32,7 +32,15 @@ from numpy.typing import NDArray
 from .hull import air_data, body_to_ground
 from .messages import ERROR, OK, WARN, DiagnosticStatus, NonFiniteError, check_telemetry
 from .params import Params
-from .system import RECORD_COLUMNS, CoupledSolverError, CoupledSystem, TrimState, solve_trim
+from .system import (
+    RECORD_COLUMNS,
+    RUN_CONVERGED,
+    RUN_HULL_STRUCK,
+    CoupledSolverError,
+    CoupledSystem,
+    TrimState,
+    solve_trim,
+)
 from .telemetry import Telemetry
 from .winch import CommandResult, Winch, WinchProfile, winch_motions
 from .wind import (
@@ -70,23 +78,67 @@ TIMESERIES_COLUMNS = (
     "top_gap_m",
     "tether_length_m",
     "reel_speed_mps",
+    "hull_clearance_m",
 )
 """Columns of a recorded run (``timeseries.csv``): time; mass-centre position (ground frame); pitch
 (nose-up +); body velocities u (forward), w (down); pitch rate; angle of attack; tensions at the hull
 and at the anchor; the vertical gust at the hull's reference position; mass-centre velocity (ground
 frame); confluence point; tether tangent angles above the horizontal at both ends; the distance
 between the tether's integrated top node and the hull's confluence point; the deployed unstretched
-tether length and the winch's reel speed (+ pays out)."""
+tether length and the winch's reel speed (+ pays out); the height of the hull's lowest point above the
+ground (:func:`tether_sim.hull.hull_lowest_point_at`: zero or less ends the run, :class:`HullStrikeError`)."""
 
 PROGRESS_STEPS = 2000
 """Steps a recorded run takes in compiled code between two progress reports."""
 
 _LOWEST = RECORD_COLUMNS.index("lowest_node_m")
 _GROUNDED = RECORD_COLUMNS.index("grounded_length_m")
+_HULL_CLEARANCE = RECORD_COLUMNS.index("hull_clearance_m")
 
 
 class GroundClearanceError(RuntimeError):
     """The moving tether passed below the anchor (``sim.below_anchor: fail``): the note's model has no ground."""
+
+    event = "below_anchor"
+
+
+class HullStrikeError(RuntimeError):
+    """The aerostat struck the ground: the lowest point of its hull reached the ground level.
+
+    A physical end of the run, not a solver failure: the model has no hull-ground contact, so nothing
+    after it is computed. ``time_s`` is the first level at or below the ground (s), ``vertical_speed_mps``
+    the mass centre's vertical velocity there (m/s, up +), ``altitude_m`` the mass centre's height above
+    the anchor (m).
+    """
+
+    event = "ground_strike"
+
+    def __init__(self, time_s: float, vertical_speed_mps: float, altitude_m: float, pitch_deg: float) -> None:
+        self.time_s, self.vertical_speed_mps = time_s, vertical_speed_mps
+        self.altitude_m, self.pitch_deg = altitude_m, pitch_deg
+        super().__init__(
+            f"the aerostat struck the ground at t = {time_s:.2f} s, vertical speed {vertical_speed_mps:+.2f} m/s "
+            f"(mass centre {altitude_m:.1f} m above the anchor, pitch {pitch_deg:+.1f} deg)"
+        )
+
+    def __reduce__(self) -> tuple[type, tuple[float, float, float, float]]:  # across processes
+        return type(self), (self.time_s, self.vertical_speed_mps, self.altitude_m, self.pitch_deg)
+
+    @classmethod
+    def from_row(cls, row: Array) -> HullStrikeError:
+        """The strike at a recorded level (a row of :data:`~tether_sim.system.RECORD_COLUMNS`)."""
+        r = dict(zip(RECORD_COLUMNS, (float(v) for v in row), strict=True))
+        vz = body_to_ground(r["theta_rad"], r["u_mps"], r["w_mps"])[1]
+        return cls(r["t_s"], float(vz), r["z_m"], math.degrees(r["theta_rad"]))
+
+
+class HullNearGroundWarning(UserWarning):
+    """The hull came within its radius of the ground (its lowest point, hull.hull_lowest_point_at)."""
+
+
+RUN_ENDING_ERRORS = (CoupledSolverError, GroundClearanceError, HullStrikeError)
+"""What ends a recorded run part-way: the solver cannot go on, the tether passes below the anchor with no
+ground, or the hull strikes the ground. :meth:`Simulation.run` books the levels before it and attaches them."""
 
 
 @dataclass
@@ -100,6 +152,8 @@ class GroundReport:
     first_s: float | None = None
     deepest_m: float = 0.0
     lowest_m: float = math.inf  # the lowest tether node above the anchor at any level (m)
+    hull_clearance_min_m: float = math.inf  # the hull's lowest point above the ground at any level (m)
+    hull_near_ground_first_s: float | None = None  # first level with the hull within its radius of the ground
     contact_s: float = 0.0
     grounded_max_m: float = 0.0
     grounded_last_m: float = 0.0
@@ -113,6 +167,8 @@ class GroundReport:
             "ground_contact_s": self.contact_s,
             "grounded_length_max_m": self.grounded_max_m,
             "grounded_length_final_m": self.grounded_last_m,
+            "hull_clearance_min_m": self.hull_clearance_min_m,
+            "hull_near_ground_first_s": self.hull_near_ground_first_s,
         }
 
 
@@ -222,7 +278,8 @@ class Simulation:
     def step(self, dt: float | None = None) -> None:
         """One step (default ``sim.dt``), then the ground policy.
 
-        Raises :class:`~tether_sim.system.CoupledSolverError` (state unchanged) or, with
+        Raises :class:`~tether_sim.system.CoupledSolverError` (state unchanged), :class:`HullStrikeError`
+        (the step is taken: its level has the hull at or below the ground) or, with
         ``sim.below_anchor: fail``, :class:`GroundClearanceError` (the step is taken).
         """
         system = self.system
@@ -239,12 +296,16 @@ class Simulation:
         below = lowest < 0.0
         self._book_ground(lowest, system.time - t_old if grounded > 0.0 else 0.0, grounded, grounded,
                           int(below), -lowest if below else 0.0, float(row[0]), -lowest)
+        clearance = float(row[_HULL_CLEARANCE])
+        self._book_hull(clearance, float(row[0]))
+        if clearance <= 0.0:
+            raise HullStrikeError.from_row(row)
 
     def advance(self) -> Telemetry | None:
         """:meth:`step` for a front end that must keep running: the telemetry, or None after a failure.
 
-        A solver failure, a pass below the anchor (``fail``) or a non-finite state sets
-        :attr:`failure` (the reason) and holds the last good state until :meth:`reset`.
+        A solver failure, a ground strike of the hull, a pass below the anchor (``fail``) or a non-finite
+        state sets :attr:`failure` (the reason) and holds the last good state until :meth:`reset`.
         """
         if self.failure:
             return None
@@ -257,11 +318,12 @@ class Simulation:
         except CoupledSolverError as exc:
             self.failure = f"solver failure, holding the last good state (t = {self.time:.3f} s): {exc}"
             return None
-        except (GroundClearanceError, NonFiniteError) as exc:  # GroundClearanceError: sim.below_anchor fail
+        except (GroundClearanceError, HullStrikeError, NonFiniteError) as exc:  # GroundClearanceError: fail policy
             self.system.state_vector, self.system.time = saved[0], saved[1]
             self.winch.accept(saved[2])
             self.system.solver.restore_reel(saved[3])
-            kind = "non-finite state, nothing published" if isinstance(exc, NonFiniteError) else "below the anchor"
+            kind = ("non-finite state, nothing published" if isinstance(exc, NonFiniteError)
+                    else "ground strike" if isinstance(exc, HullStrikeError) else "below the anchor")
             self.failure = f"{kind}, holding the last good state (t = {self.time:.3f} s): {exc}"
             return None
         return telemetry
@@ -311,9 +373,11 @@ class Simulation:
 
         Returns the :data:`TIMESERIES_COLUMNS` of every ``record_every``-th level (and the last one);
         :attr:`statistics` has the mean, std, extremes and their times of every column over *every*
-        level, and :attr:`ground` the ground report. The steps run in compiled code
-        (:meth:`~tether_sim.system.CoupledSystem.run_recorded`) in chunks of :data:`PROGRESS_STEPS`,
-        recorded in one reused buffer, so memory grows only with the kept record; with a
+        level, and :attr:`ground` the ground report. A run that ends part-way raises one of
+        :data:`RUN_ENDING_ERRORS`, with the levels taken before it booked (statistics, ground report)
+        and kept in the exception's ``partial_columns`` (the same columns as a finished run's).
+        The steps run in compiled code (:meth:`~tether_sim.system.CoupledSystem.run_recorded`) in chunks
+        of :data:`PROGRESS_STEPS`, recorded in one reused buffer, so memory grows only with the kept record; with a
         ``telemetry_sink`` (a bag being written) they are taken one at a time.
         """
         if not (isinstance(record_every, int) and record_every >= 1):
@@ -342,26 +406,44 @@ class Simulation:
             keep = (index % record_every == 0) | (index == n_steps)
             kept.append({name: values[keep] for name, values in columns.items()})
 
+        def record() -> dict[str, Array]:
+            return {name: np.concatenate([chunk[name] for chunk in kept]) for name in TIMESERIES_COLUMNS}
+
         system.record(buffer[0])
         if telemetry_sink is not None:
             telemetry_sink(system.telemetry())
         take(buffer[:1], 0)
-        k = 0
-        while k < n_steps:
-            first = k
-            if telemetry_sink is None:
-                k, _ = system.run_recorded(step_ends, buffer, k, min(k + PROGRESS_STEPS, n_steps),
-                                           stop_below_anchor=self.fail_below_anchor, row_offset=first, reel=reel)
-            else:
-                system.step(float(step_ends[k]) - system.time,
-                            reel=None if reel is None else (float(reel[0][k]), float(reel[1][k])))
-                k += 1
-                system.record(buffer[1])
-                telemetry_sink(system.telemetry())
-            take(buffer[1 : k - first + 1], first + 1)
-            if progress is not None:
-                progress(k / n_steps)
-        return {name: np.concatenate([chunk[name] for chunk in kept]) for name in TIMESERIES_COLUMNS}
+        k = first = 0
+        try:
+            while k < n_steps:
+                first = k
+                if telemetry_sink is None:
+                    k, status = system.run_recorded(step_ends, buffer, k, min(k + PROGRESS_STEPS, n_steps),
+                                                    stop_below_anchor=self.fail_below_anchor, row_offset=first,
+                                                    reel=reel)
+                else:
+                    system.step(float(step_ends[k]) - system.time,
+                                reel=None if reel is None else (float(reel[0][k]), float(reel[1][k])))
+                    k += 1
+                    system.record(buffer[1])
+                    telemetry_sink(system.telemetry())
+                    status = RUN_HULL_STRUCK if buffer[1, _HULL_CLEARANCE] <= 0.0 else RUN_CONVERGED
+                take(buffer[1 : k - first + 1], first + 1)
+                if status == RUN_HULL_STRUCK:
+                    raise HullStrikeError.from_row(buffer[k - first])
+                if progress is not None:
+                    progress(k / n_steps)
+        except CoupledSolverError as exc:
+            # the levels the compiled loop took before the step that failed are in the buffer: book them
+            taken = getattr(exc, "next_step", first)
+            if taken > first:
+                take(buffer[1 : taken - first + 1], first + 1)
+            exc.partial_columns = record()  # type: ignore[attr-defined]
+            raise
+        except (GroundClearanceError, HullStrikeError) as exc:
+            exc.partial_columns = record()  # type: ignore[attr-defined]
+            raise
+        return record()
 
     def _check_ground(self, rows: Array, durations: Array) -> None:
         """The ground policy on recorded levels (``durations``: the steps that ended at them, s): with
@@ -370,12 +452,32 @@ class Simulation:
         lowest = rows[:, _LOWEST]
         if not lowest.size:
             return
+        clearance = rows[:, _HULL_CLEARANCE]
+        closest = int(np.argmin(clearance))
+        self._book_hull(float(clearance[closest]), float(rows[closest, 0]), rows[:, 0], clearance)
         grounded = rows[:, _GROUNDED]
         below = np.flatnonzero(lowest < 0.0)
         first = int(below[0]) if below.size else 0
         self._book_ground(float(np.min(lowest)), float(np.sum(durations[grounded > 0.0])), float(np.max(grounded)),
                           float(grounded[-1]), int(below.size), float(-lowest[below].min()) if below.size else 0.0,
                           float(rows[first, 0]), float(-lowest[first]))
+
+    def _book_hull(self, clearance_m: float, time_s: float, times: Array | None = None,
+                   clearances: Array | None = None) -> None:
+        """The hull's clearance above the ground (m) at a level at ``time_s`` (s), or the smallest of a batch of
+        levels (``times``, ``clearances``): the smallest over the run, and a warning the first time the hull comes
+        within its radius of the ground (a strike, clearance <= 0, is the caller's to raise)."""
+        ground = self.ground
+        ground.hull_clearance_min_m = min(ground.hull_clearance_min_m, clearance_m)
+        radius = self.system.model.radius
+        if clearance_m >= radius or ground.hull_near_ground_first_s is not None:
+            return
+        if times is not None and clearances is not None:
+            near = int(np.flatnonzero(clearances < radius)[0])
+            time_s, clearance_m = float(times[near]), float(clearances[near])
+        ground.hull_near_ground_first_s = time_s
+        warnings.warn(f"at t = {time_s:.2f} s the hull's lowest point is {clearance_m:.2f} m above the ground, "
+                      f"within its radius ({radius:.2f} m)", HullNearGroundWarning, stacklevel=4)
 
     def _book_ground(self, lowest_m: float, contact_s: float, grounded_max_m: float, grounded_last_m: float,
                      below_levels: int, deepest_m: float, first_below_s: float, first_depth_m: float) -> None:

@@ -7,6 +7,7 @@ plain objects (arrays and dicts) that :mod:`tether_sim.cli` writes as CSV, JSON 
 from __future__ import annotations
 
 import math
+import shlex
 import time
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
@@ -18,8 +19,8 @@ from numpy.typing import NDArray
 from .linear import spectral_tension
 from .note import note_data
 from .parallel import run_tasks
-from .params import Params, with_overrides
-from .simulation import GroundClearanceError, Simulation
+from .params import Params, differences, override_text, with_overrides
+from .simulation import RUN_ENDING_ERRORS, Simulation
 from .statics import StaticsError
 from .system import CoupledSolverError, CoupledSystem, TrimError
 from .telemetry import Telemetry
@@ -44,16 +45,55 @@ def table3_conditions() -> list[tuple[float, float]]:
 
 @dataclass
 class RunResult:
-    """Every step of one coupled run, and its summary."""
+    """One coupled run: its recorded levels (``columns``), its summary and the final tether shape.
+
+    ``success`` is False for a run that ended part-way (:class:`RunFailedError`): ``event`` names what ended
+    it (``ground_strike``, ``solver_failure``, ``below_anchor``), ``message`` says when and why, and the
+    columns and summary hold what was computed up to then.
+    """
 
     columns: dict[str, Array]
     summary: dict[str, Any]
     node_positions_final: Array = field(default_factory=lambda: np.zeros((0, 2)))
+    success: bool = True
+    message: str = ""
+    event: str = ""
 
     def rows(self) -> Iterable[list[float]]:
         keys = list(self.columns)
         for i in range(len(self.columns["t_s"])):
             yield [float(self.columns[k][i]) for k in keys]
+
+
+class RunFailedError(RuntimeError):
+    """A run that ended part-way (one of :data:`~tether_sim.simulation.RUN_ENDING_ERRORS`, its ``__cause__``):
+    :attr:`result` is what it computed up to then (``success`` False, the event and the message)."""
+
+    def __init__(self, result: RunResult) -> None:
+        super().__init__(result.message)
+        self.result = result
+
+    def __reduce__(self) -> tuple[type, tuple[RunResult]]:  # across processes (the parallel studies)
+        return type(self), (self.result,)
+
+
+def _recorded(simulation: Simulation, run: Callable[[], dict[str, Array]],
+              summarise: Callable[[], dict[str, Any]]) -> RunResult:
+    """``run()`` (a :meth:`Simulation.run`) and its ``summarise()``d statistics as a :class:`RunResult`; a run
+    that ends part-way raises :class:`RunFailedError` with the levels and statistics up to the end."""
+    try:
+        columns = run()
+    except RUN_ENDING_ERRORS as exc:
+        summary = summarise()
+        summary.update(success=False, event=exc.event, message=str(exc), ended_at_s=simulation.time)
+        x, z = simulation.system.node_positions()
+        result = RunResult(exc.partial_columns, summary, np.column_stack((x, z)), success=False,  # type: ignore[union-attr]
+                           message=str(exc), event=exc.event)
+        raise RunFailedError(result) from exc
+    summary = summarise()
+    summary.update(success=True, event="", message="")
+    x, z = simulation.system.node_positions()
+    return RunResult(columns, summary, np.column_stack((x, z)))
 
 
 def _trim_summary(system: CoupledSystem) -> dict[str, float]:
@@ -113,30 +153,32 @@ def run_discrete(
         if front_at_anchor < 1.0:
             start_time = -math.ceil((1.0 - front_at_anchor) / params.sim.dt) * params.sim.dt
     started = time.perf_counter()
-    columns = simulation.run(duration, start_time, progress, telemetry_sink, record_every)
-    stats = simulation.statistics
-    top = stats["tension_top_N"]
-    summary = {
-        **_trim_summary(system),
-        "wind_mps": params.wind.speed,
-        "gust_speed_mps": params.gust.speed,
-        "gust_length_m": params.gust.length,
-        "gust_start_s": params.gust.start,
-        "gust_passage_s": wind.gust.passage_time,
-        "lead_in_start_s": start_time,
-        "duration_s": duration,
-        "tension_top_max_N": top.max,
-        "tension_top_min_N": top.min,
-        "time_of_max_s": top.time_of_max,
-        "time_of_min_s": top.time_of_min,
-        "tension_ground_max_N": stats["tension_ground_N"].max,
-        "tension_ground_min_N": stats["tension_ground_N"].min,
-        "alpha_max_deg": stats["alpha_deg"].max,
-        **_extremes(simulation),
-        **_solver_summary(system, started),
-    }
-    x, z = system.node_positions()
-    return RunResult(columns, summary, np.column_stack((x, z)))
+
+    def summarise() -> dict[str, Any]:
+        stats = simulation.statistics
+        top = stats["tension_top_N"]
+        return {
+            **_trim_summary(system),
+            "wind_mps": params.wind.speed,
+            "gust_speed_mps": params.gust.speed,
+            "gust_length_m": params.gust.length,
+            "gust_start_s": params.gust.start,
+            "gust_passage_s": wind.gust.passage_time,
+            "lead_in_start_s": start_time,
+            "duration_s": duration,
+            "tension_top_max_N": top.max,
+            "tension_top_min_N": top.min,
+            "time_of_max_s": top.time_of_max,
+            "time_of_min_s": top.time_of_min,
+            "tension_ground_max_N": stats["tension_ground_N"].max,
+            "tension_ground_min_N": stats["tension_ground_N"].min,
+            "alpha_max_deg": stats["alpha_deg"].max,
+            **_extremes(simulation),
+            **_solver_summary(system, started),
+        }
+
+    return _recorded(simulation, lambda: simulation.run(duration, start_time, progress, telemetry_sink,
+                                                        record_every), summarise)
 
 
 def _extremes(simulation: Simulation) -> dict[str, Any]:
@@ -186,32 +228,34 @@ def run_turbulence(
     wind = system.wind
     assert isinstance(wind, WindField) and wind.turbulence is not None
     started = time.perf_counter()
-    columns = simulation.run(duration, 0.0, progress, telemetry_sink, record_every)
-    top, ground = simulation.statistics["tension_top_N"], simulation.statistics["tension_ground_N"]
     series = wind.turbulence.vertical
-    summary = {
-        **_trim_summary(system),
-        "wind_mps": params.wind.speed,
-        "gust_sigma_target_mps": params.turbulence.sigma,
-        "gust_sigma_simulated_mps": float(series.simulated_intensity),
-        "gust_sigma_band_target_mps": float(math.sqrt(series.target_variance)),
-        "band_hz": list(series.band_edges_hz),
-        "seed": params.turbulence.seed,
-        "duration_s": duration,
-        "tension_top_mean_N": top.mean,
-        "tension_top_std_N": top.std,
-        "tension_top_max_N": top.max,
-        "tension_top_min_N": top.min,
-        "time_of_tension_top_max_s": top.time_of_max,
-        "tension_ground_mean_N": ground.mean,
-        "tension_ground_std_N": ground.std,
-        "tension_ground_max_N": ground.max,
-        "tension_ground_min_N": ground.min,
-        **_extremes(simulation),
-        **_solver_summary(system, started),
-    }
-    x, z = system.node_positions()
-    return RunResult(columns, summary, np.column_stack((x, z)))
+
+    def summarise() -> dict[str, Any]:
+        top, ground = simulation.statistics["tension_top_N"], simulation.statistics["tension_ground_N"]
+        return {
+            **_trim_summary(system),
+            "wind_mps": params.wind.speed,
+            "gust_sigma_target_mps": params.turbulence.sigma,
+            "gust_sigma_simulated_mps": float(series.simulated_intensity),
+            "gust_sigma_band_target_mps": float(math.sqrt(series.target_variance)),
+            "band_hz": list(series.band_edges_hz),
+            "seed": params.turbulence.seed,
+            "duration_s": duration,
+            "tension_top_mean_N": top.mean,
+            "tension_top_std_N": top.std,
+            "tension_top_max_N": top.max,
+            "tension_top_min_N": top.min,
+            "time_of_tension_top_max_s": top.time_of_max,
+            "tension_ground_mean_N": ground.mean,
+            "tension_ground_std_N": ground.std,
+            "tension_ground_max_N": ground.max,
+            "tension_ground_min_N": ground.min,
+            **_extremes(simulation),
+            **_solver_summary(system, started),
+        }
+
+    return _recorded(simulation, lambda: simulation.run(duration, 0.0, progress, telemetry_sink, record_every),
+                     summarise)
 
 
 def run_winch(
@@ -232,34 +276,36 @@ def run_winch(
     simulation = Simulation(params, kind=kind)
     system = simulation.system
     started = time.perf_counter()
-    columns = simulation.run(duration, 0.0, progress, telemetry_sink, record_every, winch_profile=profile)
-    stats = simulation.statistics
-    top, ground = stats["tension_top_N"], stats["tension_ground_N"]
-    winch = simulation.winch.state
-    summary = {
-        **_trim_summary(system),
-        "wind_mps": params.wind.speed,
-        "wind_kind": kind,
-        "duration_s": duration,
-        "tether_length_start_m": params.tether.length,
-        "tether_length_end_m": winch.length_m,
-        "tether_length_min_m": stats["tether_length_m"].min,
-        "tether_length_max_m": stats["tether_length_m"].max,
-        "paid_out_m": winch.length_m - params.tether.length,
-        "reel_speed_min_mps": stats["reel_speed_mps"].min,
-        "reel_speed_max_mps": stats["reel_speed_mps"].max,
-        "winch_brake_at_end": winch.brake,
-        "winch_limit_at_end": winch.limit or "none",
-        "tension_top_max_N": top.max,
-        "time_of_tension_top_max_s": top.time_of_max,
-        "tension_top_min_N": top.min,
-        "tension_ground_max_N": ground.max,
-        "tension_ground_min_N": ground.min,
-        **_extremes(simulation),
-        **_solver_summary(system, started),
-    }
-    x, z = system.node_positions()
-    return RunResult(columns, summary, np.column_stack((x, z)))
+
+    def summarise() -> dict[str, Any]:
+        stats = simulation.statistics
+        top, ground = stats["tension_top_N"], stats["tension_ground_N"]
+        winch = simulation.winch.state
+        return {
+            **_trim_summary(system),
+            "wind_mps": params.wind.speed,
+            "wind_kind": kind,
+            "duration_s": duration,
+            "tether_length_start_m": params.tether.length,
+            "tether_length_end_m": winch.length_m,
+            "tether_length_min_m": stats["tether_length_m"].min,
+            "tether_length_max_m": stats["tether_length_m"].max,
+            "paid_out_m": winch.length_m - params.tether.length,
+            "reel_speed_min_mps": stats["reel_speed_mps"].min,
+            "reel_speed_max_mps": stats["reel_speed_mps"].max,
+            "winch_brake_at_end": winch.brake,
+            "winch_limit_at_end": winch.limit or "none",
+            "tension_top_max_N": top.max,
+            "time_of_tension_top_max_s": top.time_of_max,
+            "tension_top_min_N": top.min,
+            "tension_ground_max_N": ground.max,
+            "tension_ground_min_N": ground.min,
+            **_extremes(simulation),
+            **_solver_summary(system, started),
+        }
+
+    return _recorded(simulation, lambda: simulation.run(duration, 0.0, progress, telemetry_sink, record_every,
+                                                        winch_profile=profile), summarise)
 
 
 ENSEMBLE_KEYS = (
@@ -292,19 +338,44 @@ def ensemble_summary(summaries: Sequence[dict[str, Any]]) -> dict[str, Any]:
 # --------------------------------------------------------------------------------------------
 
 
+def reproduce_command(params: Params, command: str = "turbulence") -> str:
+    """The ``tether-sim`` command that runs ``params`` again exactly (``--out`` for the reader to choose): every
+    parameter that differs from the shipped defaults as a ``--set``, so no config file is needed."""
+    sets = " ".join(f"--set {shlex.quote(override_text(k, v))}" for k, v in sorted(differences(params).items()))
+    return f"tether-sim {command} --out OUT {sets}".rstrip()
+
+
+def failed_run_row(exc: Exception, params: Params, command: str = "turbulence") -> dict[str, Any]:
+    """What a study keeps of a run that could not be done or ended part-way: its statistics up to the end (if
+    it started), the event and the message, and the ``tether-sim command`` that reproduces it."""
+    row: dict[str, Any] = dict(exc.result.summary) if isinstance(exc, RunFailedError) else {}
+    row.update(error=str(exc), event=getattr(exc, "event", "") or row.get("event", ""),
+               reproduce=reproduce_command(params, command))
+    return row
+
+
+TABLE3_ROW_KEYS = (
+    "gust_sigma_target_mps", "wind_mps", "gust_sigma_simulated_mps", "tension_top_mean_N",
+    "tension_top_std_N", "tension_top_max_N", "tension_top_min_N", "tension_ground_mean_N",
+    "tension_ground_std_N", "tension_top_trim_N", "pitch_trim_deg", "altitude_trim_m", "wall_time_s",
+    "top_gap_max_m", "below_anchor_steps", "below_anchor_first_s", "below_anchor_deepest_m",
+    "ground_contact_s", "grounded_length_max_m", "hull_altitude_min_m", "hull_clearance_min_m",
+    "hull_near_ground_first_s", "newton_iterations", "step_subdivisions", "event", "error", "reproduce",
+)
+"""What a Table 3 row keeps of its run's summary (a failed run: what it reached, the event, the error and the
+command that reproduces it)."""
+
+
 def _table3_worker(args: tuple[Params, float, float, float, int]) -> dict[str, Any]:
     params, sigma, wind, duration, seed = args
     run_params = turbulence_params(params, wind, sigma, duration, seed)
     try:
-        result = run_turbulence(run_params)
-    except (TrimError, CoupledSolverError, GroundClearanceError) as exc:
-        return {"gust_sigma_target_mps": sigma, "wind_mps": wind, "error": str(exc)}
-    keep = ("gust_sigma_target_mps", "wind_mps", "gust_sigma_simulated_mps", "tension_top_mean_N",
-            "tension_top_std_N", "tension_top_max_N", "tension_top_min_N", "tension_ground_mean_N",
-            "tension_ground_std_N", "tension_top_trim_N", "pitch_trim_deg", "altitude_trim_m", "wall_time_s",
-            "top_gap_max_m", "below_anchor_steps", "below_anchor_first_s", "below_anchor_deepest_m",
-            "ground_contact_s", "grounded_length_max_m")
-    return {key: result.summary[key] for key in keep}
+        summary = run_turbulence(run_params).summary
+        summary.update(error="", reproduce="")
+    except (TrimError, RunFailedError) as exc:
+        summary = failed_run_row(exc, run_params)
+    summary.update(gust_sigma_target_mps=sigma, wind_mps=wind)
+    return {key: summary[key] for key in TABLE3_ROW_KEYS if key in summary}
 
 
 def run_table3(
@@ -316,11 +387,12 @@ def run_table3(
     scheduler: str | None = None,
     progress: bool = True,
 ) -> list[dict[str, Any]]:
-    """All of the note's turbulence conditions (sigma_w, U), one process per core (``jobs``), or on
+    r"""All of the note's turbulence conditions (sigma_w, U), one process per core (``jobs``), or on
     the Dask cluster at ``scheduler`` (:func:`tether_sim.parallel.run_tasks`).
 
     Every run uses ``turbulence.seed``; rows come back in the order of the conditions. A run that
-    cannot be done (no trim, blown down, solver failure) gives a row with an ``error``.
+    cannot be done (no trim) or ends part-way (a ground strike, a solver failure) gives a row with its
+    ``event``, ``error`` and the command that ``reproduce``\ s it, and the figures it reached.
     """
     conditions = list(conditions or table3_conditions())
     tasks = [(params, s, u, duration, params.turbulence.seed) for s, u in conditions]

@@ -31,9 +31,11 @@ from .cable import CableSolverError
 from .extremes import GumbelFit, fit_gumbel_mle, fit_gumbel_moments
 from .parallel import run_tasks
 from .params import ParameterError, Params, flatten, with_overrides, yaml_load
+from .simulation import HullNearGroundWarning
 from .statics import StaticsError
-from .studies import GroundClearanceError, run_turbulence
-from .system import CoupledSolverError, TrimError
+from .studies import RunFailedError, failed_run_row, run_discrete, run_turbulence, run_winch
+from .system import TrimError
+from .winch import WinchProfile
 
 __all__ = [
     "DESIGN_QUANTILE",
@@ -51,8 +53,9 @@ DESIGN_QUANTILE = 0.9
 MAX_SEEDS = 10_000
 """Largest number of seeds of one condition."""
 
-PHYSICS_ERRORS = (TrimError, CoupledSolverError, GroundClearanceError, StaticsError, CableSolverError)
-"""A run that raises one of these is reported as a row with the error (the physics could not go on)."""
+PHYSICS_ERRORS = (TrimError, RunFailedError, StaticsError, CableSolverError)
+"""A run that raises one of these is reported as a row with the error (it could not start, or it ended part-way:
+then with what it reached, the event and the command that reproduces it)."""
 
 # spec key -> parameter key (None: not a parameter); "seeds" is the count
 SPEC_KEYS: dict[str, str | None] = {
@@ -62,8 +65,17 @@ SPEC_KEYS: dict[str, str | None] = {
     "duration": "turbulence.duration",
     "seed_base": "turbulence.seed",
     "seeds": None,
+    "study": None,
+    "winch_profile": None,
 }
-"""The keys a condition may have besides a parameter key ``section.key``."""
+"""The keys a condition may have besides a parameter key ``section.key``. ``study``: ``turbulence`` (the
+default: von Karman turbulence from trim) or ``gust`` (the one-cosine gust of the ``gust.*`` keys,
+:func:`tether_sim.studies.run_discrete`; one run, no seeds); ``winch_profile``: a reel-speed profile CSV
+(``t_s, speed_mps``, as ``tether-sim winch --profile`` takes; a path relative to the spec file) that drives
+the winch through a turbulence run (:func:`tether_sim.studies.run_winch`)."""
+
+STUDIES = ("turbulence", "gust")
+"""The runs a sweep condition may be (its ``study`` key)."""
 
 
 class SpecError(ValueError):
@@ -79,6 +91,8 @@ class SweepCondition:
     params: Params
     seeds: tuple[int, ...]
     overrides: dict[str, Any] = field(default_factory=dict)  # the parameter keys the spec set, not the four above
+    study: str = "turbulence"  # STUDIES
+    winch_profile: WinchProfile | None = None  # drives the winch through the run (turbulence only)
 
     def labels(self, keys: Sequence[str] = ()) -> dict[str, Any]:
         """The columns that identify the condition in the output files: name, wind (m/s), target
@@ -165,7 +179,7 @@ def _build_condition(path: Path, index: int, raw: Mapping[str, Any], base: Param
     given_as: dict[str, str] = {}
     for key, value in raw.items():
         key = str(key).strip()
-        if key in ("name", "seeds"):
+        if key in ("name", "seeds", "study", "winch_profile"):
             continue
         target = SPEC_KEYS.get(key, key if "." in key else None)
         if target is None:
@@ -194,7 +208,24 @@ def _build_condition(path: Path, index: int, raw: Mapping[str, Any], base: Param
         with_overrides(params, {"turbulence.seed": seeds[-1]})
     except ParameterError as exc:
         raise SpecError(f"{where}: seed_base + seeds - 1 = {seeds[-1]}: {exc}") from None
-    if params.turbulence.sigma <= 0.0:
+    study = raw.get("study", "turbulence")
+    if study not in STUDIES:
+        raise SpecError(f"{where}: study = {study!r}: expected one of {', '.join(STUDIES)}")
+    profile = None
+    if raw.get("winch_profile") is not None:
+        if study != "turbulence":
+            raise SpecError(f"{where}: winch_profile drives a turbulence run: not with study = {study!r}")
+        profile_path = path.parent / str(raw["winch_profile"])
+        try:
+            profile = WinchProfile.from_csv(profile_path)
+        except OSError as exc:
+            raise SpecError(f"{where}: winch_profile = {str(raw['winch_profile'])!r}: cannot read {profile_path} "
+                            f"({exc.strerror})") from None
+        except ValueError as exc:
+            raise SpecError(f"{where}: winch_profile = {str(raw['winch_profile'])!r}: {exc}") from None
+    if study == "gust" and len(seeds) != 1:
+        raise SpecError(f"{where}: seeds = {len(seeds)}: a gust run has no random input (expected 1)")
+    if study == "turbulence" and params.turbulence.sigma <= 0.0:
         raise SpecError(f"{where}: sigma = {params.turbulence.sigma:g}: expected a gust intensity in (0, 20] m/s "
                         "(a sweep of calm runs has no spread to fit)")
 
@@ -210,7 +241,7 @@ def _build_condition(path: Path, index: int, raw: Mapping[str, Any], base: Param
     names.add(name)
     values = flatten({section: getattr(params, section) for section in params.__dataclass_fields__})
     extra = {k: values[k] for k in overrides if k not in SPEC_KEYS.values()}  # as validated (5e9 -> float)
-    return SweepCondition(index, name, params, seeds, extra)
+    return SweepCondition(index, name, params, seeds, extra, study, profile)
 
 
 def load_spec(path: str | Path, base: Params) -> list[SweepCondition]:
@@ -271,7 +302,12 @@ RUN_COLUMNS = (
     "steps",
     "newton_iterations",
     "step_subdivisions",
+    "hull_clearance_min_m",
+    "hull_near_ground_first_s",
+    "ended_at_s",
+    "event",
     "error",
+    "reproduce",
 )
 """Per-run columns of ``runs.csv`` after the condition's labels and the seed: tensions at the hull
 and at the anchor (N; mean, std, min, max over every step), time of the largest top tension (s),
@@ -279,26 +315,41 @@ extreme pitch (deg, nose-up +), lowest mass-centre altitude above the anchor (m)
 any tether node above the anchor (m; negative: below it), the run summary's ground report (with
 ``sim.below_anchor: contact`` also the time in contact, s, and the largest grounded length, m), the
 largest gap between the tether's top node and the confluence point (m), the trimmed top tension,
-solver counts, and the error of a failed run (empty otherwise). No wall-clock time: the file is
-the same wherever the runs ran."""
+solver counts, the lowest point of the hull above the ground (m) and when it first came within its radius of
+it (s), and for a run that failed: where it ended (s), the event (``no_trim``, ``ground_strike``,
+``solver_failure``, ``below_anchor``), the error and the ``tether-sim`` command that reproduces it (empty
+otherwise). No wall-clock time: the file is the same wherever the runs ran."""
 
 
-def _sweep_worker(params: Params) -> dict[str, Any]:
-    """One turbulence run of a sweep, reduced to its statistics over every step (a row with ``error`` if it fails).
+def _sweep_worker(task: tuple[Params, str, WinchProfile | None]) -> dict[str, Any]:
+    """One run of a sweep (``(params, study, winch profile)``), reduced to its statistics over every step (a
+    row with ``error`` if it fails).
 
     Only every 10 s of the record is kept (``record_every``): the figures come from the run's
     statistics, accumulated over every step.
     """
+    params, study, profile = task
+    every = max(1, round(10.0 / params.sim.dt))
+    duration = params.turbulence.duration
     try:
         with warnings.catch_warnings():
             # with sim.below_anchor: warn the ground report below says it, per run
             warnings.filterwarnings("ignore", message=r".*carrying on \(sim\.below_anchor: warn\)")
-            result = run_turbulence(params, record_every=max(1, round(10.0 / params.sim.dt)))
+            warnings.simplefilter("ignore", HullNearGroundWarning)  # the row's hull_near_ground_first_s says it
+            if study == "gust":
+                s = run_discrete(params, duration, record_every=every).summary
+            elif profile is not None:
+                s = run_winch(params, profile, duration, "turbulence", record_every=every).summary
+            else:
+                s = run_turbulence(params, record_every=every).summary
     except PHYSICS_ERRORS as exc:
-        return {"error": f"{type(exc).__name__}: {exc}"}
-    s = result.summary
+        command = {"gust": "discrete"}.get(study, "turbulence" if profile is None else "winch")
+        s = failed_run_row(exc, params, command)
+        cause = exc.__cause__ if isinstance(exc, RunFailedError) and exc.__cause__ is not None else exc
+        s["error"] = f"{type(cause).__name__}: {exc}"
     row = {name: s[name] for name in RUN_COLUMNS if name in s}
-    row["error"] = ""
+    row.setdefault("error", "")
+    row.setdefault("reproduce", "")
     return row
 
 
@@ -316,7 +367,7 @@ def run_sweep(
     """
     keys = [(c, seed) for c in conditions for seed in c.seeds]
     extra = parameter_columns(conditions)
-    tasks = [with_overrides(c.params, {"turbulence.seed": seed}) for c, seed in keys]
+    tasks = [(with_overrides(c.params, {"turbulence.seed": seed}), c.study, c.winch_profile) for c, seed in keys]
     results = run_tasks(_sweep_worker, tasks, jobs=jobs, scheduler=scheduler, desc="sweep", progress=progress)
     rows = []
     for (condition, seed), result in zip(keys, results, strict=True):

@@ -40,6 +40,7 @@ from .cable import (
     C_DS,
     C_EA,
     C_FLOOR,
+    C_GROUND_HEIGHT,
     C_LENGTH,
     C_REEL_NEW,
     C_SLACK,
@@ -55,6 +56,7 @@ from .cable import (
 from .hull import (
     HullModel,
     confluence_point_at,
+    hull_lowest_point_at,
     rotate,
     trim,
 )
@@ -91,16 +93,20 @@ _HULL_UPDATE_SCALE = np.ones(HULL_STATES)  # m, m, rad, m/s, m/s, rad/s
 RECORD_COLUMNS = (
     "t_s", "x_m", "z_m", "theta_rad", "u_mps", "w_mps", "q_radps", "tension_top_N", "tension_ground_N",
     "phi_top_rad", "phi_ground_rad", "lowest_node_m", "top_gap_m", "confluence_x_m", "confluence_z_m",
-    "grounded_length_m", "tether_length_m", "reel_speed_mps",
+    "grounded_length_m", "tether_length_m", "reel_speed_mps", "hull_clearance_m",
 )
 """What :meth:`CoupledSystem.run_recorded` records at every level: time (s); the hull's six states
 (ground position of the mass centre, pitch, body velocities, pitch rate); the tensions at both ends;
 the tether's end angles; the lowest tether node above the anchor (m, nodes 1 .. N-1; negative:
 below it); the gap between the integrated top node and the confluence point; the confluence point;
 the unstretched length of tether in contact with the ground (m, :func:`tether_sim.cable.grounded_length`; 0 without a
-ground); the deployed unstretched length (m) and the winch's reel speed (m/s, + pays out)."""
+ground); the deployed unstretched length (m) and the winch's reel speed (m/s, + pays out); the height of the
+hull's lowest point above the ground level (m, :func:`tether_sim.hull.hull_lowest_point_at` less
+``ground.height``; the anchor's level without a ground): zero or less is a ground strike."""
 
-RUN_CONVERGED, RUN_STEP_FAILED, RUN_BELOW_ANCHOR = 0, 1, 2
+RUN_CONVERGED, RUN_STEP_FAILED, RUN_BELOW_ANCHOR, RUN_HULL_STRUCK = 0, 1, 2, 3
+_LOWEST_NODE = RECORD_COLUMNS.index("lowest_node_m")
+_HULL_CLEARANCE = RECORD_COLUMNS.index("hull_clearance_m")
 
 
 @compiled
@@ -127,6 +133,7 @@ def record_level_into(state: Array, n_cable: int, c: Array, h: Array, t: float, 
     row[15] = grounded_length(c, z)
     row[16] = c[C_LENGTH]
     row[17] = c[C_REEL_NEW]
+    row[18] = hull_lowest_point_at(h, X) - c[C_GROUND_HEIGHT]
 
 
 @compiled
@@ -142,7 +149,9 @@ def _run_recorded(spec: SolverSpec, work: tuple, history: tuple, state: Array, t
     deployed length and reel speed at ``step_ends[k]`` first (:func:`tether_sim.step.reel_to`; a failed
     step leaves them as they were). Returns ``(next step, status)``: :data:`RUN_CONVERGED`,
     :data:`RUN_STEP_FAILED` (that step is for the caller to subdivide) or :data:`RUN_BELOW_ANCHOR`
-    (the level just recorded has a node below the anchor and ``stop_below_anchor``).
+    (the level just recorded has a node below the anchor and ``stop_below_anchor``) or
+    :data:`RUN_HULL_STRUCK` (the level just recorded has the hull at or below the ground: the run
+    cannot go on, whatever the ground policy of the tether).
     """
     n_cable = state.size - HULL_STATES
     c, h = spec.cable, spec.hull
@@ -169,7 +178,9 @@ def _run_recorded(spec: SolverSpec, work: tuple, history: tuple, state: Array, t
         time[0] = t_new
         row = rows[k + 1 - row_offset]
         record_level_into(state, n_cable, c, h, t_new, x, z, row)
-        if stop_below_anchor and row[11] < 0.0:
+        if row[_HULL_CLEARANCE] <= 0.0:
+            return k + 1, RUN_HULL_STRUCK
+        if stop_below_anchor and row[_LOWEST_NODE] < 0.0:
             return k + 1, RUN_BELOW_ANCHOR
     return last, RUN_CONVERGED
 
@@ -239,14 +250,20 @@ def telemetry_into(state: Array, n_cable: int, c: Array, h: Array, wind: WindKer
 class TrimError(RuntimeError):
     """No trimmed state: the hull has no stable pitch, or the tether would run below the anchor."""
 
+    event = "no_trim"
+
 
 class CoupledSolverError(RuntimeError):
     """The coupled step failed even after subdivision; ``time_s`` and ``where`` locate it."""
 
+    event = "solver_failure"
+
     def __init__(self, message: str, time_s: float, where: str) -> None:
         super().__init__(f"{message} (t = {time_s:.6g} s, {where})")
-        self.time_s = time_s
-        self.where = where
+        self.message, self.time_s, self.where = message, time_s, where
+
+    def __reduce__(self) -> tuple[type, tuple[str, float, str]]:  # across processes (the parallel studies)
+        return type(self), (self.message, self.time_s, self.where)
 
 
 @dataclass(frozen=True)
@@ -534,8 +551,10 @@ class CoupledSystem:
         taken in compiled code; ``rows`` has a row of :data:`RECORD_COLUMNS` for each level taken
         (``row_offset`` lets a run recorded chunk by chunk reuse one buffer). Returns
         ``(next step, status)``; status :data:`RUN_BELOW_ANCHOR` stops at the first level with a node
-        below the anchor when ``stop_below_anchor``. Raises :class:`CoupledSolverError` (the state
-        is then that of the last step taken).
+        below the anchor when ``stop_below_anchor``, :data:`RUN_HULL_STRUCK` at the first level with the
+        hull at or below the ground (always). Raises :class:`CoupledSolverError` (the state
+        is then that of the last step taken; its ``next_step`` is the step that failed, so the levels up to
+        it are in ``rows``).
         """
         last = len(step_ends) if last is None else last
         # the compiled loop writes rows[k + 1 - row_offset] unchecked: a buffer too small would be overrun
@@ -569,15 +588,21 @@ class CoupledSystem:
             self.top_gap, self.top_gap_max = gap[:2].copy(), float(gap[2])
             if status != RUN_STEP_FAILED:
                 break
-            self.step(float(step_ends[k]) - self.time,  # subdivides, or raises CoupledSolverError
-                      reel=None if reel is None else (float(reel_lengths[k]), float(reel_speeds[k])))
+            try:  # subdivides, or raises CoupledSolverError
+                self.step(float(step_ends[k]) - self.time,
+                          reel=None if reel is None else (float(reel_lengths[k]), float(reel_speeds[k])))
+            except CoupledSolverError as exc:
+                exc.next_step = k  # type: ignore[attr-defined]  # levels up to k are recorded in rows
+                raise
             self.record(rows[k + 1 - row_offset])
             time_now[0] = self.time
             gap[:2], gap[2] = self.top_gap, self.top_gap_max
             k += 1
             first = k
             status = RUN_CONVERGED
-            if stop_below_anchor and rows[k - row_offset, 11] < 0.0:
+            if rows[k - row_offset, _HULL_CLEARANCE] <= 0.0:
+                return k, RUN_HULL_STRUCK
+            if stop_below_anchor and rows[k - row_offset, _LOWEST_NODE] < 0.0:
                 return k, RUN_BELOW_ANCHOR
         return k, status
 

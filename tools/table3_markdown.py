@@ -37,7 +37,7 @@ def main() -> None:
         published = note_data().published_tuple(*key)
         if published is None and not show_all:
             continue
-        if "error" in row:
+        if row.get("error"):
             print(f"| {key[0]} | {key[1]} | — | — | — | run failed: {row['error']} |")
             continue
         sim, mean, std = row["gust_sigma_simulated_mps"], row["tension_top_mean_N"], row["tension_top_std_N"]
