@@ -733,7 +733,7 @@ def turbulent_gaps(table3_rows: Sequence[Mapping[str, object]]) -> dict[tuple[fl
     """
     gaps = {}
     for row in table3_rows:
-        if "error" in row:
+        if row.get("error"):
             continue
         mean, trim_tension = float(row["tension_top_mean_N"]), float(row["tension_top_trim_N"])  # type: ignore[arg-type]
         gaps[(float(row["gust_sigma_target_mps"]), float(row["wind_mps"]))] = mean / trim_tension - 1.0  # type: ignore[arg-type]
@@ -868,6 +868,7 @@ def fit_given_rows(
     cg_below_max: float | None = None,
     ct_forward_min: float = 1.5,
     evaluations: int = 300,
+    min_altitude_m: float = 0.0,
 ) -> GivenRowFit:
     """Re-tune the geometry so that every given row's predicted mean comes within ``goal_percent``.
 
@@ -883,9 +884,12 @@ def fit_given_rows(
     lower tether on the ground is a state like any other and no margin applies), plus 1e-3 of the
     worst residual to break ties. A calm-air pitch beyond ``calm_pitch_limit_deg`` and a CG outside
     the envelope (``cg_below`` beyond ``cg_below_max``, default the hull's radius) are refused (not
-    evaluated). Nelder-Mead over ``evaluations`` geometries of five real trims each (about 0.2 s
-    each): a local search, so try more than one start. Returns the best, rounded as the
-    configuration stores it (:func:`rounded_geometry`) and re-trimmed.
+    evaluated). ``min_altitude_m``: the note's premise that the hull flies above a height (its gust scale
+    is that "above 1000 ft", 304.8 m): a trim whose mass centre is lower, or that has tether lying on the
+    ground, adds ``(shortfall / 1 m)^2`` (and ``(grounded / 1 m)^2``), so the fit trades the residuals
+    against the height rather than buy them with a blown-down hull. Nelder-Mead over ``evaluations``
+    geometries of five real trims each (about 0.2 s each): a local search, so try more than one start.
+    Returns the best, rounded as the configuration stores it (:func:`rounded_geometry`) and re-trimmed.
     """
     from scipy.optimize import minimize
 
@@ -903,7 +907,9 @@ def fit_given_rows(
             return 1.0e4
         over = sum(max(0.0, abs(r.residual_percent) - goal_percent) ** 2 for r in fit.residuals)
         short = 0.0 if below_anchor == "contact" else max(0.0, anchor_margin_deg - fit.least_anchor_angle_deg)
-        return over + 10.0 * short**2 + 1.0e-3 * fit.worst_percent
+        low = sum(max(0.0, min_altitude_m - r.height) ** 2 + r.grounded_length**2 for r in fit.rows) \
+            if min_altitude_m > 0.0 else 0.0
+        return over + 10.0 * short**2 + low + 1.0e-3 * fit.worst_percent
 
     x0 = np.asarray(start, dtype=float)
     steps = np.diag([0.2, 0.05, 0.3, 0.3])
