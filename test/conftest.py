@@ -9,6 +9,8 @@ depends on ``TETHER_SIM_REQUIRE_ROS``:
 * ``1`` (``make test`` sets it, and so ``.ci/run``): the run fails, naming what is missing, so CI
   cannot turn green with the ROS tests skipped.
 
+The same switch covers the optional extras the suite tests (``require_extra``: Dask's ``distributed``).
+
 The ROS test modules import it as ``from conftest import require_ros`` (this directory is on
 ``sys.path``, as for ``ros_harness``) and call it before importing anything of ROS.
 """
@@ -29,6 +31,7 @@ ROS_MODULES: tuple[str, ...] = (
     "std_msgs.msg",
     "geometry_msgs.msg",
     "nav_msgs.msg",
+    "sensor_msgs.msg",
     "diagnostic_msgs.msg",
     "rosgraph_msgs.msg",
     "rcl_interfaces.msg",
@@ -60,6 +63,19 @@ def require_ros(*modules: str) -> None:
         except ImportError as exc:
             reason = f"cannot import {name} ({exc})"
         ros_missing(reason)
+
+
+def require_extra(name: str) -> object:
+    """Import the optional extra ``name`` (e.g. ``distributed``, the Dask extra) for the calling test, or skip it;
+    under ``TETHER_SIM_REQUIRE_ROS=1`` (``make test``, which installs every extra) a missing one fails instead."""
+    try:
+        return importlib.import_module(name)
+    except ImportError as exc:
+        reason = f"cannot import {name} ({exc})"
+    if ros_required():
+        pytest.fail(f"{reason}, and {REQUIRE_ROS_ENV}=1 requires every optional extra's tests to run "
+                    "(make test installs them)", pytrace=False)
+    pytest.skip(f"{reason} (skipped; {REQUIRE_ROS_ENV}=1 makes this an error)")
 
 
 def pytest_report_header(config: pytest.Config) -> str:

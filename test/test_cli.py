@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+import csv
 import json
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
 from tether_sim.cli import main
@@ -194,8 +196,11 @@ def test_spectral_table3_scales_with_sigma_and_reports_unstable_winds(tmp_path) 
     assert summary["failed"] >= 5
     # failed rows carry no numbers (null in the JSON, which stays strict JSON)
     assert by_key[(0.9, 32.5)]["tension_top_std_N"] is None and "NaN" not in (out / "spectral_table3.json").read_text()
+    # the spread per m/s of simulated intensity against the note's (436.0 N at 0.845 m/s for 0.9 / 12.5, Table 3),
+    # worked out by hand here: the summary's range over the compared rows holds it
+    by_hand = 100.0 * ((low["tension_top_std_N"] / low["gust_sigma_simulated_mps"]) / (436.0 / 0.845) - 1.0)
     low_diff, high_diff = (summary[f"spread_per_sigma_diff_vs_published_pct_{end}"] for end in ("min", "max"))
-    assert low_diff <= high_diff
+    assert low_diff - 1e-9 <= by_hand <= high_diff + 1e-9
 
 
 def test_winch_profile_run_writes_series_summary_figure_and_bag(tmp_path) -> None:
@@ -214,7 +219,12 @@ def test_winch_profile_run_writes_series_summary_figure_and_bag(tmp_path) -> Non
     # the command stops (they delay the speed history, they do not change its area), so the winch hauls in that,
     # to within one step's travel at 1 m/s (0.1 m: the command is sampled at each step's start)
     assert summary["paid_out_m"] == pytest.approx(-20.05, abs=0.1)
-    assert summary["tether_length_end_m"] == pytest.approx(980.0 + summary["paid_out_m"])
+    # the recorded length follows the recorded reel speed: each step's change is the trapezoid of the speeds at
+    # its ends (the drive's speed is linear in time over a step), to round-off
+    with open(out / "timeseries.csv", newline="") as stream:
+        series = list(csv.DictReader(stream))
+    t, length, speed = (np.array([float(r[k]) for r in series]) for k in ("t_s", "tether_length_m", "reel_speed_mps"))
+    assert np.allclose(np.diff(length), 0.5 * (speed[1:] + speed[:-1]) * np.diff(t), rtol=0, atol=1e-6)
     assert summary["reel_speed_min_mps"] == pytest.approx(-1.0, abs=1e-6) and summary["winch_brake_at_end"]
     assert (out / "winch.png").stat().st_size > 10_000
     assert bag.stat().st_size > 10_000 and "messages" in result.stdout

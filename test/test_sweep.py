@@ -21,6 +21,7 @@ from pathlib import Path
 from typing import Any, TypeVar
 
 import pytest
+from conftest import require_extra
 
 from tether_sim import parallel
 from tether_sim.cli import main
@@ -230,7 +231,7 @@ def _wait_for(condition: Callable[[], T | None], timeout: float, what: str) -> T
 
 @pytest.fixture(scope="module")
 def cluster() -> Iterator[Any]:
-    distributed = pytest.importorskip("distributed")
+    distributed = require_extra("distributed")
     with distributed.LocalCluster(n_workers=2, processes=True, threads_per_worker=1, dashboard_address=None,
                                   silence_logs=logging.CRITICAL) as local_cluster:
         yield local_cluster
