@@ -301,3 +301,27 @@ def test_bad_scheduler_addresses_are_one_line(tmp_path: Path, spec: Path, capsys
     err = result.stderr.strip().splitlines()
     assert result.returncode == 1 and len(err) == 1, result.stderr
     assert "cannot reach the Dask scheduler" in err[0]
+
+
+def test_a_sweep_runs_gusts_and_drives_the_winch(tmp_path: Path) -> None:
+    """``study: gust`` runs the one-cosine gust of the condition's ``gust.*`` keys (the same run as ``tether-sim
+    discrete``); ``winch_profile`` drives the winch through a turbulence run, and the deployed length follows the
+    profile: ramps of 4 s (0.375 m/s^2, inside the drive's 0.5 m/s^2) and 56 s at 1.5 m/s haul 90 m in, the area
+    of the profile (the drive's first-order lag delays the speed but keeps its area once settled, 36 s later),
+    to within one step's travel at 1.5 m/s (0.15 m: the command is sampled at each step's start)."""
+    (tmp_path / "haul.csv").write_text("t_s,speed_mps\n0,0\n4,-1.5\n60,-1.5\n64,0\n")
+    spec = _spec(tmp_path, "defaults: {duration: 100, seed_base: 1, seeds: 1}\nconditions:\n"
+                 "  - {name: gust, study: gust, wind: 20, gust.speed: 8.22, gust.length: 131.2, gust.start: 5.0}\n"
+                 "  - {name: haul, wind: 20, sigma: 0.9, winch_profile: haul.csv}\n")
+    base = load_params()
+    gust_row, haul_row = run_sweep(load_spec(spec, base), jobs=1, progress=False)
+    assert gust_row["error"] == "" and haul_row["error"] == ""
+    from tether_sim.params import with_overrides
+    from tether_sim.studies import run_discrete
+
+    alone = run_discrete(with_overrides(base, {"wind.speed": 20.0, "gust.speed": 8.22, "gust.length": 131.2,
+                                               "gust.start": 5.0, "turbulence.duration": 100.0}), 100.0)
+    assert gust_row["tension_top_max_N"] == alone.summary["tension_top_max_N"]
+    assert gust_row["tether_length_min_m"] is None  # no winch in that run
+    assert haul_row["tether_length_max_m"] == 980.0
+    assert haul_row["tether_length_min_m"] == pytest.approx(980.0 - 90.0, abs=0.15)
