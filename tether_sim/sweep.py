@@ -318,7 +318,8 @@ any tether node above the anchor (m; negative: below it), the run summary's grou
 ``sim.below_anchor: contact`` also the time in contact, s, and the largest grounded length, m), the
 largest gap between the tether's top node and the confluence point (m), the trimmed top tension,
 solver counts, the lowest point of the hull above the ground (m) and when it first came within its radius of
-it (s), the deployed tether length's range (m; runs with a ``winch_profile`` only), and for a run that failed: where it ended (s), the event (``no_trim``, ``ground_strike``,
+it (s), the deployed tether length's range (m; runs with a ``winch_profile`` only), and for a run that failed:
+where it ended (s), the event (``no_trim``, ``ground_strike``,
 ``solver_failure``, ``below_anchor``), the error and the ``tether-sim`` command that reproduces it (empty
 otherwise). No wall-clock time: the file is the same wherever the runs ran."""
 
