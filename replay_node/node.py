@@ -1,12 +1,17 @@
 """replay_node: play a recorded MCAP bag back onto its topics, with the original timing and /clock.
 
 For ground-station tests on machines without ``ros2 bag``: the messages of ``input`` are published
-(their recorded bytes, unchanged) on their topics, each when ``(log_time - first log_time) / rate``
-seconds of wall time have passed; with ``clock`` true, ``/clock`` carries the bag's log time at
-``clock_rate`` Hz (and a recorded ``/clock`` topic is not replayed, so there is one clock), so
-consumers with ``use_sim_time:=true`` see the recording's time. Publishers offer the recorded QoS
-(reliability, durability). ``topics`` limits the replay; ``loop`` starts over at the end;
-otherwise the node exits 0 after the last message.
+(their recorded bytes, unchanged) on their topics in log-time order (a complete bag is read through
+its index: a recorder in simulation time writes in arrival order, see
+:class:`tether_sim.bag.SimTimeLogTimes`; a bag cut short, in file order), each when
+``(log_time - first log_time) / rate`` seconds of wall time have passed. With ``clock`` true,
+``/clock`` carries the bag's log time (and a recorded ``/clock`` topic is not replayed, so there is
+one clock): before the messages of each log time, that time itself, and between them at
+``clock_rate`` Hz; it never goes back (until a ``loop`` restarts it). So consumers with
+``use_sim_time:=true`` see the recording's time, and a message is never heard before the clock has
+reached its log time: for the suite's bags (log time = stamp, recorder_node) the clock is in step
+with the stamps. Publishers offer the recorded QoS (reliability, durability). ``topics`` limits
+the replay; ``loop`` starts over at the end; otherwise the node exits 0 after the last message.
 """
 
 from __future__ import annotations
@@ -39,8 +44,8 @@ PARAMETERS = (
     NodeParameter("topics", [], "topics to play; empty: all", kind=list, read_only=True),
     NodeParameter("clock", True, "publish /clock from the bag's log time (and skip a recorded /clock)", kind=bool,
                   read_only=True),
-    NodeParameter("clock_rate", 100.0, "/clock messages per second of bag time", "Hz", lo=0.0, lo_open=True,
-                  hi=10000.0),
+    NodeParameter("clock_rate", 100.0, "/clock messages per second of bag time between the messages' own log "
+                  "times (each of which is also sent)", "Hz", lo=0.0, lo_open=True, hi=10000.0),
     NodeParameter("loop", False, "start over after the last message", kind=bool),
     NodeParameter("wait_for_subscribers", 0, "do not start until every topic has at least this many subscribers",
                   kind=int, lo=0, hi=100),
@@ -80,6 +85,7 @@ class ReplayNode(Node):
         self._pending: BagMessage | None = None
         self._wall0: float | None = None
         self._clock_next = 0.0
+        self._clock_last = -1  # the last /clock sent (ns); -1: none since the start
         self.played = 0
         steady = RosClock(clock_type=ClockType.STEADY_TIME)
         self._timer = self.create_timer(0.001, self._on_timer, clock=steady)
@@ -102,30 +108,32 @@ class ReplayNode(Node):
             if not self._ready():
                 return
             self._wall0 = time.monotonic()
-            self._messages = iter(read_bag(self.path, list(self._outputs)))
+            self._messages = iter(read_bag(self.path, list(self._outputs), log_time_order=True))
             self._pending = next(self._messages, None)
-            self._clock_next = 0.0
+            self._clock_next, self._clock_last = 0.0, -1
         now_ns = self._bag_time(time.monotonic())
         while self._pending is not None and self._pending.log_time_ns <= now_ns:
-            self._publish_clock(self._pending.log_time_ns)
+            self._publish_clock(self._pending.log_time_ns)  # the clock reaches a message's time before it goes out
             self._outputs[self._pending.topic].publish(self._pending.data)
             self.played += 1
             assert self._messages is not None
             self._pending = next(self._messages, None)
-        if self._clock_publisher is not None and now_ns >= self._clock_next:
+        if now_ns >= self._clock_next:
             self._publish_clock(min(int(now_ns), self.end_ns))
         if self._pending is None:
-            self._publish_clock(self.end_ns, force=True)  # the clock ends at the bag's last log time
+            self._publish_clock(self.end_ns)  # the clock ends at the bag's last log time
             if self.settings["loop"]:
                 self._wall0 = None
             elif not self.done.done():
                 self.get_logger().info(f"played {self.played} messages")
                 self.done.set_result(0)
 
-    def _publish_clock(self, bag_ns: int, force: bool = False) -> None:
-        if self._clock_publisher is None or (bag_ns < self._clock_next and not force):
+    def _publish_clock(self, bag_ns: int) -> None:
+        """/clock at ``bag_ns`` unless the clock is already there (it never goes back)."""
+        if self._clock_publisher is None or bag_ns <= self._clock_last:
             return
         self._clock_publisher.publish(fill(Clock(), clock_message(int(bag_ns))[1]))
+        self._clock_last = int(bag_ns)
         self._clock_next = bag_ns + 1e9 / self.settings["clock_rate"]
 
 

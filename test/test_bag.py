@@ -281,3 +281,22 @@ def test_packed_cdr_equals_the_offline_serializer(run):
     with pytest.raises(ValueError):
         decode_vector3_stamped(data[:-8])
     assert decode_vector3_stamped(b"\x00\x07\x00\x00" + data[4:]) is None  # not plain CDR: rclpy decodes it
+
+
+def test_an_offline_bag_that_fails_midway_leaves_no_file(run, tmp_path):
+    """A failure while writing (a time before 0, or the run itself raising) is a BagError that names
+    it, and neither the bag nor its partial file is left: never an unreadable file."""
+    params, telemetry = run
+    path = tmp_path / "failed.mcap"
+
+    def breaks_after_ten():
+        yield from telemetry[:10]
+        raise RuntimeError("the run stopped")
+
+    with pytest.raises(BagError, match=r"failed.mcap: RuntimeError: the run stopped"):
+        write_offline_bag(path, breaks_after_ten(), dt=params.sim.dt)
+    assert list(tmp_path.iterdir()) == []
+    lead_in = [Telemetry(**{**vars(telemetry[0]), "time_s": -params.sim.dt}), *telemetry[:5]]
+    with pytest.raises(BagError, match=r"t = -0.1 s is before the bag's time 0"):
+        write_offline_bag(path, lead_in, dt=params.sim.dt)
+    assert list(tmp_path.iterdir()) == []

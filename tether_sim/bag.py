@@ -27,8 +27,10 @@ public ``DecoderFactory``. No ROS import here.
 
 from __future__ import annotations
 
+import bisect
 import math
 import os
+import struct
 from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -36,6 +38,7 @@ from typing import IO, Any
 
 import numpy as np
 import yaml
+from mcap.reader import make_reader
 from mcap.records import Channel, Message, Metadata, Schema
 from mcap.stream_reader import StreamReader
 from mcap.writer import CompressionType
@@ -64,8 +67,11 @@ __all__ = [
     "BagSummary",
     "BagWriter",
     "RepairResult",
+    "SimTimeLogTimes",
+    "TimedMessage",
     "bag_summary",
     "decode",
+    "header_stamp_ns",
     "qos_profile",
     "read_bag",
     "repair_bag",
@@ -192,19 +198,25 @@ class BagWriter:
     ``chunk_size`` (bytes): a chunk is closed when it grows past this, and at every :meth:`flush`
     (the recorder flushes on a timer). ``compression``: 'zstd' (default), 'lz4' or 'none'.
     Topics are registered with :meth:`add_topic` (or on the first :meth:`write` of a plain message).
+
+    ``atomic``: the data go to ``<path>.partial``, renamed to ``path`` by :meth:`close`; leaving the
+    ``with`` block on an exception (or :meth:`abort`) deletes it, so ``path`` is either a complete bag
+    or absent (offline bags). Without it (the recorder) the file is ``path`` from the start, so a
+    killed process leaves a truncated file that :func:`repair_bag` completes.
     """
 
-    def __init__(self, path: str | os.PathLike[str], chunk_size: int = DEFAULT_CHUNK_SIZE, compression: str = "zstd"):
+    def __init__(self, path: str | os.PathLike[str], chunk_size: int = DEFAULT_CHUNK_SIZE, compression: str = "zstd",
+                 atomic: bool = False):
         kinds = {"zstd": CompressionType.ZSTD, "lz4": CompressionType.LZ4, "none": CompressionType.NONE}
         if compression not in kinds:
             raise BagError(f"compression {compression!r}: expected one of {', '.join(kinds)}")
         self.path = Path(path)
-        if self.path.parent and not self.path.parent.exists():
-            self.path.parent.mkdir(parents=True, exist_ok=True)
+        self._file = self.path.with_name(self.path.name + ".partial") if atomic else self.path
         try:
-            self._stream: IO[bytes] = open(self.path, "wb")
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            self._stream: IO[bytes] = open(self._file, "wb")
         except OSError as exc:
-            raise BagError(f"cannot write {self.path}: {exc.strerror}") from None
+            raise BagError(f"cannot write {self.path}: {exc.strerror} ({exc.filename})") from None
         self._writer = McapWriter(self._stream, chunk_size=int(chunk_size), compression=kinds[compression])
         self._writer.start(profile="ros2", library=LIBRARY)
         self._schemas: dict[str, int] = {}
@@ -245,12 +257,19 @@ class BagWriter:
     def write_serialized(
         self, topic: str, data: bytes, log_time_ns: int, publish_time_ns: int | None = None, sequence: int = 0
     ) -> None:
-        """Append one CDR-serialized message of a registered ``topic``."""
+        """Append one CDR-serialized message of a registered ``topic``.
+
+        Times in ns, each in [0, 2**64) (MCAP's uint64); outside that a :class:`BagError` names it.
+        """
         entry = self._topics.get(topic)
         if entry is None:
             raise BagError(f"topic {topic} is not registered (add_topic first)")
         log_time_ns = int(log_time_ns)
         publish = log_time_ns if publish_time_ns is None else int(publish_time_ns)
+        for name, value in (("log time", log_time_ns), ("publish time", publish)):
+            if not 0 <= value < 1 << 64:
+                raise BagError(f"{topic}: {name} {value * 1e-9:.9g} s is outside an MCAP time "
+                               "(unsigned nanoseconds from 0)")
         self._writer.add_message(entry.channel_id, log_time_ns, bytes(data), publish, sequence)
         entry.count += 1
         self._start_ns = log_time_ns if self._start_ns is None else min(self._start_ns, log_time_ns)
@@ -325,12 +344,162 @@ class BagWriter:
         os.fsync(self._stream.fileno())
         self._stream.close()
         self._closed = True
+        if self._file != self.path:
+            try:
+                os.replace(self._file, self.path)
+            except OSError as exc:
+                self._file.unlink(missing_ok=True)
+                raise BagError(f"cannot write {self.path}: {exc.strerror}") from None
+
+    def abort(self) -> None:
+        """Stop without finishing: an atomic writer deletes its partial file; otherwise the file stays as written."""
+        if self._closed:
+            return
+        self._closed = True
+        self._stream.close()
+        if self._file != self.path:
+            self._file.unlink(missing_ok=True)
 
     def __enter__(self) -> BagWriter:
         return self
 
-    def __exit__(self, *exc: object) -> None:
-        self.close()
+    def __exit__(self, exc_type: type[BaseException] | None, *exc: object) -> None:
+        if exc_type is not None and self._file != self.path:
+            self.abort()
+        else:
+            self.close()
+
+
+# --------------------------------------------------------------------------------------------
+# Log times in simulation time (the recorder with use_sim_time)
+# --------------------------------------------------------------------------------------------
+
+_STAMP_FIRST = ("std_msgs/msg/Header", "builtin_interfaces/msg/Time")
+_stamp_first: dict[str, bool] = {}
+
+
+def header_stamp_ns(type_name: str, data: bytes) -> int | None:
+    """The stamp (ns) a message carries first, read from its CDR bytes; None if it carries none.
+
+    A type whose first field is a std_msgs/Header (its ``stamp``) or a builtin_interfaces/Time (as
+    rosgraph_msgs/Clock's ``clock``) has that time right after the 4-byte encapsulation header: int32
+    sec, uint32 nanosec in the stream's byte order (plain CDR, little or big endian, as every ROS 2
+    Jazzy RMW writes by default). None for other types (std_msgs/Float64MultiArray), for types
+    without a shipped definition, for other encapsulations and for a negative time.
+    """
+    first = _stamp_first.get(type_name)
+    if first is None:
+        try:
+            fields = serialize._fields(type_name)
+        except Exception:  # no definition (InterfaceNotFoundError) or one rosbags cannot parse
+            fields = []
+        first = bool(fields) and fields[0][1][0] == Nodetype.NAME and fields[0][1][1] in _STAMP_FIRST
+        _stamp_first[type_name] = first
+    if not first or len(data) < 12 or data[0] != 0 or data[1] not in (0, 1):
+        return None
+    sec, nanosec = struct.unpack_from("<iI" if data[1] == 1 else ">iI", data, 4)
+    value = sec * 1_000_000_000 + nanosec
+    return value if value >= 0 else None
+
+
+@dataclass(frozen=True)
+class TimedMessage:
+    """A message with the log time it is to be written with (ns); ``publish_time_ns``: its source time."""
+
+    topic: str
+    type: str
+    data: bytes
+    log_time_ns: int
+    publish_time_ns: int
+
+
+class SimTimeLogTimes:
+    """Each message's log time in simulation time: the time it belongs to, not when it was heard.
+
+    The rule (the recorder in simulation time, ``use_sim_time:=true``):
+
+    * a message that carries a stamp first (:func:`header_stamp_ns`: every stamped type of the
+      suite, and ``/clock``) is logged at its stamp;
+    * any other (``/tether/tension``, std_msgs/Float64MultiArray; a std_msgs/Float64 on
+      ``/winch/command``) at the simulation time current when it was published: the stamp of the
+      last ``clock_topic`` message whose source timestamp (the publisher's wall clock, set by DDS at
+      ``publish``) is not after the message's own; 0 if it was published before the first one (ROS
+      time before any /clock).
+
+    Why this gives a headerless output of the simulator the stamp of its step: in fast mode
+    aerostat_node announces /clock t_k, publishes every output of step k (stamped t_k), then
+    announces t_k+1, all from one thread (``StreamedSimulation.pump``), so the source timestamps of
+    step k's messages lie between those of /clock t_k and t_k+1. It needs one /clock publisher and
+    the publishers' source timestamps on one wall clock (one host, as the node suite).
+
+    DDS delivers each topic in order (reliable) but not the topics in step with each other: a
+    headerless message waits here until a /clock published after it has arrived (by then every
+    earlier one has too), or until :meth:`drain`. /clock messages published more than ``history_s``
+    of wall time before the newest are forgotten; a message older than that (a recorder that many
+    seconds behind on one topic only) takes the oldest kept and is counted in :attr:`late`.
+    """
+
+    def __init__(self, clock_topic: str = "/clock", history_s: float = 60.0) -> None:
+        self.clock_topic = clock_topic
+        self._history_ns = round(history_s * 1e9)
+        self._sources: list[int] = []  # source timestamps of the /clock messages heard, ascending
+        self._stamps: list[int] = []  # their stamps
+        self._forgotten = False
+        self._waiting: list[tuple[int, str, str, bytes]] = []  # (source ns, topic, type, data), ascending source
+        self.late = 0
+
+    def add(self, topic: str, type_name: str, data: bytes, source_ns: int) -> list[TimedMessage]:
+        """One message as heard: the messages now ready to write (it, and those a new /clock releases)."""
+        stamp = header_stamp_ns(type_name, data)
+        if stamp is not None:
+            ready = [TimedMessage(topic, type_name, data, stamp, source_ns)]
+            if topic == self.clock_topic:
+                self._remember(source_ns, stamp)
+                ready += self._release(lambda source: source < self._sources[-1])
+            return ready
+        if self._sources and source_ns < self._sources[-1]:
+            return [TimedMessage(topic, type_name, data, self._clock_at(source_ns), source_ns)]
+        bisect.insort(self._waiting, (source_ns, topic, type_name, data), key=lambda w: w[0])
+        return []
+
+    def drain(self) -> list[TimedMessage]:
+        """Every waiting message, at the last /clock known before it (when the recording ends)."""
+        return self._release(lambda source: True)
+
+    @property
+    def waiting(self) -> int:
+        """Headerless messages held until a later /clock arrives."""
+        return len(self._waiting)
+
+    def _remember(self, source_ns: int, stamp_ns: int) -> None:
+        if self._sources and source_ns < self._sources[-1]:
+            index = bisect.bisect_right(self._sources, source_ns)
+            self._sources.insert(index, source_ns)
+            self._stamps.insert(index, stamp_ns)
+        else:
+            self._sources.append(source_ns)
+            self._stamps.append(stamp_ns)
+        if len(self._sources) > 1024 and self._sources[0] < self._sources[-1] - self._history_ns:
+            cut = bisect.bisect_left(self._sources, self._sources[-1] - self._history_ns)
+            del self._sources[:cut], self._stamps[:cut]
+            self._forgotten = True
+
+    def _release(self, due: Callable[[int], bool]) -> list[TimedMessage]:
+        count = 0
+        while count < len(self._waiting) and due(self._waiting[count][0]):
+            count += 1
+        released, self._waiting = self._waiting[:count], self._waiting[count:]
+        return [TimedMessage(topic, type_name, data, self._clock_at(source), source)
+                for source, topic, type_name, data in released]
+
+    def _clock_at(self, source_ns: int) -> int:
+        index = bisect.bisect_right(self._sources, source_ns) - 1
+        if index >= 0:
+            return self._stamps[index]
+        if self._forgotten:
+            self.late += 1
+            return self._stamps[0]
+        return 0
 
 
 # --------------------------------------------------------------------------------------------
@@ -383,13 +552,25 @@ def _records(path: Path, state: _Stream) -> Iterator[Message]:
             state.error = f"{type(exc).__name__}: {exc}"
 
 
-def read_bag(path: str | os.PathLike[str], topics: Iterable[str] | None = None) -> Iterator[BagMessage]:
-    """Stream the messages of an MCAP file in file order (log-time order for the suite's bags).
+def read_bag(
+    path: str | os.PathLike[str], topics: Iterable[str] | None = None, log_time_order: bool = False
+) -> Iterator[BagMessage]:
+    """Stream the messages of an MCAP file, in file order or (``log_time_order``) by log time.
 
-    Works on a truncated file (a recorder killed with SIGKILL): it yields every message up to the
-    last complete chunk and stops there. ``topics`` limits the output to those topic names.
+    File order is log-time order for offline bags; a recorder in simulation time writes each message
+    as it arrives with its stamp as log time, so its file order is arrival order (``/wind`` runs
+    ahead of the simulator; see :class:`SimTimeLogTimes`). ``log_time_order`` reads a complete
+    file through its chunk indexes (mcap's indexed reader, a merge of overlapping chunks, ties in
+    file order); a file cut short has no index and is read in file order. Works on a truncated file
+    (a recorder killed with SIGKILL): it yields every message up to the last complete chunk and stops
+    there. ``topics`` limits the output to those topic names.
     """
     wanted = None if topics is None else set(topics)
+    if log_time_order:
+        indexed = _indexed_messages(Path(path), wanted)
+        if indexed is not None:
+            yield from indexed
+            return
     state = _Stream()
     for record in _records(Path(path), state):
         channel = state.channels.get(record.channel_id)
@@ -406,6 +587,32 @@ def read_bag(path: str | os.PathLike[str], topics: Iterable[str] | None = None) 
             bytes(record.data),
             record.sequence,
         )
+
+
+def _indexed_messages(path: Path, wanted: set[str] | None) -> Iterator[BagMessage] | None:
+    """The messages of a complete file in log-time order (its chunk indexes), or None without a summary."""
+    try:
+        stream = open(path, "rb")
+    except OSError as exc:
+        raise BagError(f"cannot read {path}: {exc.strerror}") from None
+    try:
+        reader = make_reader(stream)
+        summary = reader.get_summary()
+    except Exception:  # no footer or summary: a file cut short
+        stream.close()
+        return None
+    if summary is None or not summary.chunk_indexes:
+        stream.close()
+        return None
+
+    def messages() -> Iterator[BagMessage]:
+        with stream:
+            for schema, channel, record in reader.iter_messages(
+                    None if wanted is None else sorted(wanted), log_time_order=True):
+                yield BagMessage(channel.topic, schema.name if schema else "", record.log_time,
+                                 record.publish_time, bytes(record.data), record.sequence)
+
+    return messages()
 
 
 @dataclass(frozen=True)
@@ -594,6 +801,10 @@ def write_offline_bag(
 
     ``progress`` (optional) is called with the simulated time in seconds after each step.
     Returns the :func:`bag_summary` of the finished file.
+
+    A time before 0 (``start_ns + t < 0``: an MCAP time is unsigned) raises :class:`BagError`
+    naming it. The file is written atomically (:class:`BagWriter` ``atomic``): on any failure
+    ``path`` is left absent, never half-written, and a :class:`BagError` says why.
     """
     if not (math.isfinite(dt) and dt > 0.0):
         raise ValueError(f"dt = {dt!r} s: expected a positive finite step")
@@ -606,24 +817,41 @@ def write_offline_bag(
     output_every = every(output_rate, "output_rate")
     shape_every = every(shape_rate, "shape_rate")
     diagnostics_every = every(diagnostics_rate, "diagnostics_rate")
-    main_topics = [n for n in TOPIC_BY_NAME if n.startswith(("aerostat/", "tether/", "winch/")) and n != "tether/shape"]
-    with BagWriter(path) as writer:
-        for tel in telemetry:
-            step = round(tel.time_s / dt)
-            t_ns = stamp_ns(tel.time_s, start_ns)
-            writer.write("/clock", clock_message(t_ns), t_ns)
-            writer.write("/wind", wind_message(t_ns, *tel.wind_at_anchor_mps), t_ns)
-            wanted = []
-            if step % output_every == 0:
-                wanted += main_topics
-            if step % shape_every == 0:
-                wanted.append("tether/shape")
-            for name, message in telemetry_messages(tel, t_ns, wanted).items():
-                writer.write("/" + name, message, t_ns)
-            if breaking_load is not None:
-                status = load_status(tel, breaking_load)
-                if step % diagnostics_every == 0 or status.level >= 2:
-                    writer.write("/diagnostics", diagnostics_message(t_ns, [status]), t_ns)
-            if progress is not None:
-                progress(tel.time_s)
+    try:
+        with BagWriter(path, atomic=True) as writer:
+            _write_offline_messages(writer, telemetry, breaking_load, dt, output_every, shape_every,
+                                    diagnostics_every, start_ns, progress)
+    except BagError as exc:
+        reason = str(exc)
+        raise BagError(reason if reason.startswith("cannot write") else f"cannot write {path}: {reason}") from None
+    except Exception as exc:  # anything else that stops the writing: the reason, and no half-written file
+        raise BagError(f"cannot write {path}: {type(exc).__name__}: {exc}") from exc
     return bag_summary(path)
+
+
+def _write_offline_messages(writer: BagWriter, telemetry: Iterable[Telemetry], breaking_load: float | None,
+                            dt: float, output_every: int, shape_every: int, diagnostics_every: int, start_ns: int,
+                            progress: Callable[[float], None] | None) -> None:
+    """The messages of :func:`write_offline_bag`, step by step."""
+    main_topics = [n for n in TOPIC_BY_NAME if n.startswith(("aerostat/", "tether/", "winch/")) and n != "tether/shape"]
+    for tel in telemetry:
+        step = round(tel.time_s / dt)
+        t_ns = stamp_ns(tel.time_s, start_ns)
+        if t_ns < 0:
+            raise BagError(f"a step at t = {tel.time_s:.9g} s is before the bag's time 0 (an MCAP time is "
+                           "unsigned nanoseconds)")
+        writer.write("/clock", clock_message(t_ns), t_ns)
+        writer.write("/wind", wind_message(t_ns, *tel.wind_at_anchor_mps), t_ns)
+        wanted = []
+        if step % output_every == 0:
+            wanted += main_topics
+        if step % shape_every == 0:
+            wanted.append("tether/shape")
+        for name, message in telemetry_messages(tel, t_ns, wanted).items():
+            writer.write("/" + name, message, t_ns)
+        if breaking_load is not None:
+            status = load_status(tel, breaking_load)
+            if step % diagnostics_every == 0 or status.level >= 2:
+                writer.write("/diagnostics", diagnostics_message(t_ns, [status]), t_ns)
+        if progress is not None:
+            progress(tel.time_s)

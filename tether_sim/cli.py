@@ -171,7 +171,9 @@ def _add_study_commands(commands: Any) -> None:
     discrete.add_argument("--out", metavar="DIR", required=True, help="output directory (created)")
     _add_record_interval(discrete)
     discrete.add_argument(
-        "--bag", metavar="FILE", help="also write the suite's topics to this MCAP bag (no ROS needed)"
+        "--bag", metavar="FILE",
+        help="also write the suite's topics to this MCAP bag (no ROS needed), stamped and logged at simulation "
+             "time from t = 0: the lead-in before 0 (summary lead_in_start_s) is in timeseries.csv, not in the bag"
     )
     _add_common(discrete)
     discrete.set_defaults(handler=_cmd_discrete)
@@ -194,7 +196,9 @@ def _add_study_commands(commands: Any) -> None:
     turbulence.add_argument("--out", metavar="DIR", required=True, help="output directory (created)")
     _add_record_interval(turbulence)
     turbulence.add_argument(
-        "--bag", metavar="FILE", help="also write the suite's topics to this MCAP bag (no ROS needed; single seed)"
+        "--bag", metavar="FILE",
+        help="also write the suite's topics to this MCAP bag (no ROS needed; single seed), stamped and logged at "
+             "simulation time from t = 0"
     )
     _add_common(turbulence)
     turbulence.set_defaults(handler=_cmd_turbulence)
@@ -266,7 +270,8 @@ def _add_study_commands(commands: Any) -> None:
     winch.add_argument("--duration", type=_finite, metavar="T", required=True, help="run length (s)")
     winch.add_argument("--out", metavar="DIR", required=True, help="output directory (created)")
     _add_record_interval(winch)
-    winch.add_argument("--bag", metavar="FILE", help="also write the suite's topics to this MCAP bag (no ROS needed)")
+    winch.add_argument("--bag", metavar="FILE", help="also write the suite's topics to this MCAP bag (no ROS needed), "
+                                                     "stamped and logged at simulation time from t = 0")
     _add_common(winch)
     winch.set_defaults(handler=_cmd_winch)
 
@@ -454,11 +459,24 @@ def _cmd_winch(args: argparse.Namespace) -> dict[str, Any]:
 
 
 def _write_bag(path: str, recorded: list[Any], params: Params) -> dict[str, Any]:
-    """The offline bag of a run: the live suite's topics, types and frames, stamped with sim time."""
-    from .bag import write_offline_bag
+    """The offline bag of a run: the live suite's topics, types and frames, stamped with sim time.
 
-    summary = write_offline_bag(path, recorded, breaking_load=params.tether.breaking_load, dt=params.sim.dt)
-    return {"file": str(path), "messages": summary.message_count, "duration_s": summary.duration_s}
+    The bag holds the steps from t = 0 (stamp, log time and /clock all the run's simulation time, as
+    in timeseries.csv and the live suite, whose clock starts at the trim): a lead-in before 0 (the
+    discrete gust's) is left out, an MCAP time being unsigned. A bag that cannot be written is
+    deleted, never left half-written, and the command exits 1 with the reason (ValueError).
+    """
+    from .bag import BagError, write_offline_bag
+    from .messages import stamp_ns
+
+    kept = [tel for tel in recorded if stamp_ns(tel.time_s) >= 0]
+    try:
+        summary = write_offline_bag(path, kept, breaking_load=params.tether.breaking_load, dt=params.sim.dt)
+    except BagError as exc:
+        raise ValueError(f"--bag: {exc}") from None
+    left_out = -recorded[0].time_s if len(kept) < len(recorded) else 0.0
+    return {"file": str(path), "messages": summary.message_count, "start_s": summary.start_ns * 1e-9,
+            "duration_s": summary.duration_s, "lead_in_left_out_s": left_out}
 
 
 def _cmd_turbulence(args: argparse.Namespace) -> dict[str, Any]:
