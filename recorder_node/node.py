@@ -2,15 +2,28 @@
 
 Subscribes (serialized, no deserialization) to the suite's topics at once, and to any other topic
 that appears on the graph (parameter ``topics``: empty records everything except ``/rosout`` and
-``/parameter_events``; otherwise just the names listed), and writes each message as it arrives with
-its receive time (``log_time``: the node's clock, so simulation time with ``use_sim_time:=true``)
-and its source time (``publish_time``). QoS: it requests what all publishers offer (rosbag2's rule)
-and records the offered profiles and the type hash in each channel's metadata.
+``/parameter_events``; otherwise just the names listed), and writes each message with its source
+time (``publish_time``: the publisher's wall clock) and a ``log_time`` by this rule:
+
+* simulation time (``use_sim_time:=true``, the suite's fast mode): the simulation time the message
+  belongs to, whenever it is heard (:class:`tether_sim.bag.SimTimeLogTimes`): a stamped message
+  (a std_msgs/Header first, and /clock) at its stamp; a headerless one (``/tether/tension``) at the
+  /clock that was current when it was published (source timestamps compared), which for the
+  simulator's outputs is the stamp of their step. So two identical fast runs give identical log
+  times, however far the recorder falls behind. The file is in arrival order (``/wind`` is
+  published up to the gust node's ``lead`` ahead of the clock); readers that play it sort by log
+  time through the index (replay_node, ``ros2 bag play``);
+* wall-clock time (real time): the receive time, as rosbag2 records (the stamps are wall-clock
+  times of the steps, so log time minus stamp is the delivery latency).
+
+QoS: it requests what all publishers offer (rosbag2's rule) and records the offered profiles and
+the type hash in each channel's metadata.
 
 The file (parameter ``output``; default ``tether_sim_<date>_<time>.mcap`` in the working directory)
 is flushed every ``flush_period`` seconds of wall time (0.5 s): a SIGKILL loses at most that much,
-and ``tether-sim bag-repair FILE`` completes such a file. SIGINT/SIGTERM: the node stops, finalizes
-the file (summary, statistics) and exits 0.
+and ``tether-sim bag-repair FILE`` completes such a file. SIGINT/SIGTERM: the node stops, writes the
+headerless messages still waiting for a later /clock (at the last /clock known), finalizes the file
+(summary, statistics) and exits 0.
 """
 
 from __future__ import annotations
@@ -25,7 +38,7 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.task import Future
 
-from tether_sim.bag import BagError, BagWriter
+from tether_sim.bag import BagError, BagWriter, SimTimeLogTimes, TimedMessage
 from tether_sim.interfaces import InterfaceNotFoundError, definition
 from tether_sim.messages import TOPICS
 from tether_sim_ros.conversions import message_class
@@ -65,6 +78,7 @@ class RecorderNode(Node):
             raise StartupParameterError(f"output = {output!r}: {exc}") from None
         self.wanted = set(self.settings["topics"])
         self.sim_time = bool(self.get_parameter("use_sim_time").value)
+        self._log_times = SimTimeLogTimes() if self.sim_time else None
         self._recorded: dict[str, Any] = {}
         self.count = 0
         steady = Clock(clock_type=ClockType.STEADY_TIME)
@@ -108,11 +122,18 @@ class RecorderNode(Node):
     def _write(self, topic: str, type_name: str, data: bytes, info: Any) -> None:
         if self.done.done():
             return
-        if topic not in self.writer.topics:
-            offered = [to_bag_qos(p.qos_profile) for p in self.get_publishers_info_by_topic(topic)]
-            self.writer.add_topic(topic, type_name, offered or None)
-        received = self.get_clock().now().nanoseconds if self.sim_time else int(info["received_timestamp"])
-        self.writer.write_serialized(topic, data, received, int(info["source_timestamp"]))
+        source = int(info["source_timestamp"])
+        if self._log_times is None:
+            self._append(TimedMessage(topic, type_name, data, int(info["received_timestamp"]), source))
+            return
+        for timed in self._log_times.add(topic, type_name, bytes(data), source):
+            self._append(timed)
+
+    def _append(self, timed: TimedMessage) -> None:
+        if timed.topic not in self.writer.topics:
+            offered = [to_bag_qos(p.qos_profile) for p in self.get_publishers_info_by_topic(timed.topic)]
+            self.writer.add_topic(timed.topic, timed.type, offered or None)
+        self.writer.write_serialized(timed.topic, timed.data, timed.log_time_ns, timed.publish_time_ns)
         self.count += 1
 
     def _flush(self) -> None:
@@ -121,6 +142,12 @@ class RecorderNode(Node):
 
     def close(self) -> None:
         """Finalize the file (called by the runner after SIGINT/SIGTERM)."""
+        if self._log_times is not None:
+            for timed in self._log_times.drain():
+                self._append(timed)
+            if self._log_times.late:
+                self.get_logger().warning(f"{self._log_times.late} headerless messages arrived more than a minute "
+                                          "after the /clock of their time: logged at the oldest /clock kept")
         self.writer.close()
         self.get_logger().info(f"wrote {self.count} messages on {len(self.writer.topics)} topics to {self.path}")
 

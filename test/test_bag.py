@@ -17,7 +17,18 @@ from conftest import ros_missing
 from mcap.reader import make_reader
 
 from tether_sim import interfaces
-from tether_sim.bag import BagError, BagWriter, bag_summary, decode, read_bag, repair_bag, serialize, write_offline_bag
+from tether_sim.bag import (
+    BagError,
+    BagWriter,
+    SimTimeLogTimes,
+    bag_summary,
+    decode,
+    header_stamp_ns,
+    read_bag,
+    repair_bag,
+    serialize,
+    write_offline_bag,
+)
 from tether_sim.frames import pitch_from_quaternion
 from tether_sim.messages import (
     TOPICS,
@@ -300,3 +311,67 @@ def test_an_offline_bag_that_fails_midway_leaves_no_file(run, tmp_path):
     with pytest.raises(BagError, match=r"t = -0.1 s is before the bag's time 0"):
         write_offline_bag(path, lead_in, dt=params.sim.dt)
     assert list(tmp_path.iterdir()) == []
+
+
+def test_header_stamp_is_the_stamp_rosbags_decodes(run):
+    """header_stamp_ns reads the bytes of every suite type as rosbags' deserializer does (both byte
+    orders), and None for the headerless /tether/tension."""
+    from rosbags.typesys import Stores, get_typestore
+
+    store = get_typestore(Stores.ROS2_JAZZY)
+    _, telemetry = run
+    t_ns = 1_234_567_890_123  # sec 1234, a nanosecond part that needs all its bits
+    messages = {f"/{name}": message for name, message in telemetry_messages(telemetry[5], t_ns).items()}
+    messages["/clock"] = clock_message(t_ns)
+    messages["/wind"] = wind_message(t_ns, 20.0, 1.5)
+    messages["/diagnostics"] = diagnostics_message(t_ns, [DiagnosticStatus(0, "x", "ok")])
+    assert set(messages) == {info.topic for info in TOPICS}
+    for topic, message in messages.items():
+        little = serialize(message)
+        decoded = store.deserialize_cdr(little, message[0])
+        stamp = decoded.header.stamp if hasattr(decoded, "header") else getattr(decoded, "clock", None)
+        big = store.serialize_cdr(decoded, message[0], little_endian=False)
+        for data in (little, bytes(big)):
+            if stamp is None:
+                assert topic == "/tether/tension" and header_stamp_ns(message[0], data) is None
+            else:
+                assert header_stamp_ns(message[0], data) == stamp.sec * 10**9 + stamp.nanosec == t_ns, topic
+
+
+def test_sim_time_log_times_give_each_message_its_step_s_stamp(run):
+    """The recorder's rule (SimTimeLogTimes) on the order aerostat_node publishes in fast mode (/clock
+    t_k, then every output of step k, then /clock t_k+1; source timestamps rising), heard in an
+    order that keeps each topic's sequence but shuffles the topics against each other: every
+    stamped message at its stamp, every /tether/tension at the stamp of its step, none lost."""
+    import random
+
+    _, telemetry = run
+    dt_ns = 100_000_000
+    published: dict[str, list[tuple[int, int, str, bytes]]] = {}  # topic -> (source, step stamp, type, data)
+    source = 1_000
+    for k, tel in enumerate(telemetry):
+        t_ns = k * dt_ns
+        outputs = {"/clock": clock_message(t_ns),
+                   **{f"/{name}": m for name, m in telemetry_messages(tel, t_ns).items()}}
+        for topic, (type_name, fields) in outputs.items():
+            source += 7
+            published.setdefault(topic, []).append((source, t_ns, type_name, serialize((type_name, fields))))
+    published["/winch/command"] = [(500, 0, "std_msgs/msg/Float64", serialize(("std_msgs/msg/Float64",
+                                                                                {"data": 0.3})))]
+    for seed in range(5):
+        order = random.Random(seed)
+        queues = {topic: list(items) for topic, items in published.items()}
+        log_times = SimTimeLogTimes()
+        written = []
+        while queues:
+            topic = order.choice(sorted(queues))
+            source_ns, _, type_name, data = queues[topic].pop(0)
+            if not queues[topic]:
+                del queues[topic]
+            written += log_times.add(topic, type_name, data, source_ns)
+        written += log_times.drain()
+        assert log_times.waiting == 0 and log_times.late == 0
+        assert len(written) == sum(len(items) for items in published.values())
+        by_source = {source_ns: stamp for items in published.values() for source_ns, stamp, _, _ in items}
+        for w in written:
+            assert w.log_time_ns == by_source[w.publish_time_ns], (seed, w.topic)

@@ -1,6 +1,7 @@
 """Fast mode and the recorder across real processes: reproducibility, offline vs recorded, SIGKILL.
 
-* fast mode is reproducible: two runs with the same parameters and seed record the same messages;
+* fast mode is reproducible: two runs with the same parameters and seed record the same messages
+  at the same log times, and the log time is each message's stamp (/tether/tension: its step's);
 * a bag written offline by the core and one recorded from the nodes for the same scenario agree
   once aligned in time (same topics and types; peak tension within 1 %, tension series within 2 %
   RMS of its variation);
@@ -24,7 +25,7 @@ from conftest import require_ros
 
 require_ros()  # skipped without ROS; an error under TETHER_SIM_REQUIRE_ROS=1 (make test)
 
-from ros_harness import ros_graph, wait_until
+from ros_harness import listening, ros_graph, wait_until
 
 from tether_sim.bag import bag_summary, decode, read_bag, write_offline_bag
 from tether_sim.messages import TOPICS
@@ -83,6 +84,35 @@ def _without_repeats(messages: list) -> list:
     return [m for i, m in enumerate(messages) if i == 0 or m != messages[i - 1]]
 
 
+def timed(bag: Path) -> dict[str, list[tuple[int, int | None]]]:
+    """Per topic, (log time, header or /clock stamp; None without one) of every message in log-time
+    order, as rosbags (an independent reader and CDR decoder) reads them."""
+    from rosbags.highlevel import AnyReader
+    from rosbags.typesys import Stores, get_typestore
+
+    out: dict[str, list[tuple[int, int | None]]] = {}
+    with AnyReader([bag], default_typestore=get_typestore(Stores.ROS2_JAZZY)) as reader:
+        for connection, log_time, raw in reader.messages():
+            msg = reader.deserialize(raw, connection.msgtype)
+            stamp = msg.header.stamp if hasattr(msg, "header") else getattr(msg, "clock", None)
+            out.setdefault(connection.topic, []).append(
+                (log_time, None if stamp is None else stamp.sec * 1_000_000_000 + stamp.nanosec))
+    return out
+
+
+def check_log_times_are_stamps(bag: Path) -> None:
+    """Log time == stamp on every stamped message; /tether/tension (no header) at the stamps of the
+    /aerostat/pose of the same steps (the n-th of each: both go out at every output step)."""
+    messages = timed(bag)
+    for topic, items in messages.items():
+        if topic != "/tether/tension":
+            assert all(log == stamp for log, stamp in items), (topic, [i for i in items if i[0] != i[1]][:3])
+    poses = sorted(stamp for _, stamp in messages["/aerostat/pose"])
+    tensions = [log for log, stamp in messages["/tether/tension"]]
+    assert all(stamp is None for _, stamp in messages["/tether/tension"])
+    assert sorted(tensions) == poses
+
+
 def test_fast_mode_is_reproducible(graph):
     args = ("-p", "model:=turbulence", "-p", "turbulence.seed:=7")
     first = run_fast(graph, "turbulence_a", 8.0, gust_args=args)
@@ -104,6 +134,85 @@ def test_fast_mode_is_reproducible(graph):
     assert loads == again
     wind = decoded(first, "/wind", until_s=8.0)
     assert len({round(m.vector.z, 9) for m in wind}) > 10  # turbulence, not a constant
+    # the log times: each message's simulation time, so the same in both runs, however the recorder lagged
+    for bag in (first, second):
+        check_log_times_are_stamps(bag)
+    times_a, times_b = timed(first), timed(second)
+    end_ns = 8 * 1_000_000_000
+    for topic in a.topics:
+        one = [log for log, _ in times_a[topic] if log <= end_ns]  # /wind goes on up to the gust node's lead
+        two = [log for log, _ in times_b[topic] if log <= end_ns]
+        if topic == "/clock":
+            one, two = _without_repeats(one), _without_repeats(two)
+        assert len(one) == len(two) > 0 and one == two, topic
+
+
+def test_suite_runs_give_the_same_log_times_and_a_summary_timed_by_stamps(graph):
+    """``python -m tether_sim_ros.suite`` (``make run``) twice on the reference gust: the same log times
+    on every topic, log time == stamp in each bag, and the summary's peak_tension_time_s is the
+    stamp of the step whose /tether/tension holds the peak (rosbags: the log time of that message,
+    and the pose stamp of the same step), the same in both runs."""
+    from rosbags.highlevel import AnyReader
+    from rosbags.typesys import Stores, get_typestore
+
+    duration = 40.0  # s: the reference gust's peak at the hull comes at about 36 s
+    runs = []
+    for name in ("suite_a", "suite_b"):
+        bag = graph.workdir / f"{name}.mcap"
+        result = graph.run([sys.executable, "-m", "tether_sim_ros.suite", "--output", str(bag),
+                            "--duration", f"{duration:g}"], timeout=240)
+        assert result.returncode == 0, result.stderr[-3000:]
+        runs.append((bag, json.loads(result.stdout)))
+    for bag, summary in runs:
+        check_log_times_are_stamps(bag)
+        messages = timed(bag)
+        peaks = []
+        with AnyReader([bag], default_typestore=get_typestore(Stores.ROS2_JAZZY)) as reader:
+            tension = [c for c in reader.connections if c.topic == "/tether/tension"]
+            for connection, log_time, raw in reader.messages(connections=tension):
+                peaks.append((float(np.max(reader.deserialize(raw, connection.msgtype).data)), log_time))
+        peak, at_ns = max(peaks, key=lambda p: p[0])
+        step = sorted(log for _, log in peaks).index(at_ns)
+        pose_ns = sorted(stamp for _, stamp in messages["/aerostat/pose"])[step]
+        assert pose_ns == at_ns
+        assert summary["peak_tension_N"] == round(peak, 1)
+        assert summary["peak_tension_time_s"] == round(at_ns * 1e-9, 2)
+        assert summary["simulated_s"] == duration
+    (bag_a, summary_a), (bag_b, summary_b) = runs
+    for key in ("simulated_s", "peak_tension_N", "peak_tension_time_s"):
+        assert summary_a[key] == summary_b[key], key
+    times_a, times_b = timed(bag_a), timed(bag_b)
+    assert set(times_a) == set(times_b)
+    end_ns = round(duration * 1e9)
+    for topic in times_a:
+        one = [log for log, _ in times_a[topic] if log <= end_ns]  # /wind goes on up to the gust node's lead
+        two = [log for log, _ in times_b[topic] if log <= end_ns]
+        if topic == "/clock":
+            one, two = _without_repeats(one), _without_repeats(two)
+        assert len(one) == len(two) > 0 and one == two, topic
+    # replay_node plays such a bag (written in arrival order: /wind runs up to 1 s ahead) by log time, and
+    # its /clock reaches each message's stamp before the message: every stamp heard is a clock value heard
+    from geometry_msgs.msg import PoseStamped, Vector3Stamped
+    from rosgraph_msgs.msg import Clock
+
+    heard = {"/aerostat/pose": PoseStamped, "/wind": Vector3Stamped, "/clock": Clock}
+    with listening(graph, heard) as listener:
+        replay = graph.start("replay_node", "-p", f"input:={bag_a}", "-p", "rate:=10.0",
+                             "-p", "topics:=[/aerostat/pose, /wind]", "-p", "wait_for_subscribers:=1")
+        assert replay.popen.wait(timeout=60) == 0, replay.text()
+        counts = {topic: len(times_a[topic]) for topic in ("/aerostat/pose", "/wind")}
+        for topic, count in counts.items():
+            assert listener.wait_count(topic, count, timeout=10.0), topic
+        with listener.lock:
+            stamps = {topic: [r.msg.header.stamp.sec * 1_000_000_000 + r.msg.header.stamp.nanosec
+                              for r in listener.messages[topic]] for topic in counts}
+            clocks = [r.msg.clock.sec * 1_000_000_000 + r.msg.clock.nanosec for r in listener.messages["/clock"]]
+    assert clocks == sorted(clocks)
+    for topic, values in stamps.items():
+        assert values == sorted(stamp for _, stamp in times_a[topic]), topic  # all, in time order
+        assert set(values) <= set(clocks), topic
+    print(f"\nsuite twice: peak {summary_a['peak_tension_N']} N at {summary_a['peak_tension_time_s']} s in both; "
+          f"{sum(len(v) for v in times_a.values())} log times, the same in both runs")
 
 
 def test_offline_bag_agrees_with_the_recorded_nodes(graph):

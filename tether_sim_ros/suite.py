@@ -2,10 +2,12 @@
 
 Starts ``recorder_node``, ``gust_node`` and ``aerostat_node`` as separate processes (their console
 entry points, as a person would), in fast mode by default: the simulator publishes ``/clock``, the
-gust node follows it, the recorder logs simulation time, and the aerostat node waits until the
-recorder hears all its topics, then runs ``--duration`` simulated seconds and exits; the other two
-are then stopped (SIGINT, SIGTERM), the recorder finalizes the bag, and a JSON summary of the bag is
-printed. ``--realtime`` runs paced to the wall clock instead (it then takes ``--duration`` seconds).
+gust node follows it, the recorder logs each message at its simulation time, and the aerostat node
+waits until the recorder hears all its topics, then runs ``--duration`` simulated seconds and exits;
+the other two are then stopped (SIGINT, SIGTERM), the recorder finalizes the bag, and a JSON summary
+of the bag is printed. Its times (``simulated_s``, ``peak_tension_time_s``) are simulation time from
+step 0, read from the simulator's stamps. ``--realtime`` runs paced to the wall clock instead (it
+then takes ``--duration`` seconds).
 Extra ``--ros-args`` for all three nodes can follow ``--``.
 """
 
@@ -35,14 +37,27 @@ def _executable(name: str) -> str:
     return str(candidate)
 
 
-def _peak_tension(path: Path) -> tuple[float, float]:
-    peak, when = 0.0, 0.0
-    for m in read_bag(path, ["/tether/tension"]):
+def _stamped_times(path: Path) -> tuple[float, float, float]:
+    """(simulated seconds, peak tension N, its time s) of a suite bag, all from the simulator's stamps.
+
+    Times are the stamps of /aerostat/pose less that of step 0 (0 in fast mode; the start's wall
+    clock in real time). /tether/tension has no header: its n-th message is of the same step as the
+    n-th /aerostat/pose (the simulator publishes both at every output step; the recorder hears both
+    from step 0, as aerostat_node waits for it), which holds in both modes, whatever the log times.
+    """
+    stamps: list[int] = []
+    peaks: list[float] = []
+    for m in read_bag(path, ["/aerostat/pose", "/tether/tension"]):  # each topic in the order it was sent
         msg = decode(m.type, m.data)
-        value = float(np.max(msg.data)) if len(msg.data) else 0.0
-        if value > peak:
-            peak, when = value, m.log_time_ns * 1e-9
-    return peak, when
+        if m.topic == "/aerostat/pose":
+            stamps.append(msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec)
+        else:
+            peaks.append(float(np.max(msg.data)) if len(msg.data) else 0.0)
+    if not stamps or len(stamps) != len(peaks):
+        raise SystemExit(f"suite: {path} holds {len(stamps)} /aerostat/pose and {len(peaks)} /tether/tension "
+                         "messages: cannot time the tensions by the poses of their steps")
+    peak = int(np.argmax(peaks))
+    return (stamps[-1] - stamps[0]) * 1e-9, peaks[peak], (stamps[peak] - stamps[0]) * 1e-9
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -94,13 +109,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"suite: aerostat_node exited with status {status}", file=sys.stderr)
         return 1
     summary = bag_summary(output)
-    peak, when = _peak_tension(output)
-    simulated = max(summary.duration_s, 1e-9)
+    simulated_s, peak, when = _stamped_times(output)
+    simulated = max(simulated_s, 1e-9)
     print(json.dumps({
         "bag": str(output),
         "complete": summary.complete,
         "mode": "fast" if fast else "realtime",
-        "simulated_s": round(summary.duration_s, 3),
+        "simulated_s": round(simulated_s, 3),
         "wall_s": round(wall, 2),
         "messages": summary.counts,
         "bytes": summary.bytes,
