@@ -126,8 +126,14 @@ class RecorderNode(Node):
         if self._log_times is None:
             self._append(TimedMessage(topic, type_name, data, int(info["received_timestamp"]), source))
             return
+        late = self._log_times.late
         for timed in self._log_times.add(topic, type_name, bytes(data), source):
             self._append(timed)
+        if self._log_times.late > late:
+            self.get_logger().warning(
+                f"{self._log_times.late} headerless messages waited more than a minute (wall time) for a later "
+                "/clock and were logged at the last one known: is a node publishing /clock?",
+                throttle_duration_sec=10.0)
 
     def _append(self, timed: TimedMessage) -> None:
         if timed.topic not in self.writer.topics:
@@ -145,9 +151,6 @@ class RecorderNode(Node):
         if self._log_times is not None:
             for timed in self._log_times.drain():
                 self._append(timed)
-            if self._log_times.late:
-                self.get_logger().warning(f"{self._log_times.late} headerless messages arrived more than a minute "
-                                          "after the /clock of their time: logged at the oldest /clock kept")
         self.writer.close()
         self.get_logger().info(f"wrote {self.count} messages on {len(self.writer.topics)} topics to {self.path}")
 

@@ -375,3 +375,24 @@ def test_sim_time_log_times_give_each_message_its_step_s_stamp(run):
         by_source = {source_ns: stamp for items in published.values() for source_ns, stamp, _, _ in items}
         for w in written:
             assert w.log_time_ns == by_source[w.publish_time_ns], (seed, w.topic)
+
+
+def test_sim_time_log_times_do_not_hold_messages_without_a_clock():
+    """No /clock at all (a recorder in simulation time with nothing publishing it): a headerless
+    message is held only until a message published history_s later is heard, then written at ROS
+    time 0 and counted as late; nothing is kept without bound."""
+    tension = serialize(("std_msgs/msg/Float64MultiArray", {"data": [1.0, 2.0]}))
+    pose = serialize(telemetry_messages(_still_telemetry(), 5_000_000_000, ["aerostat/pose"])["aerostat/pose"])
+    log_times = SimTimeLogTimes(history_s=60.0)
+    assert log_times.add("/tether/tension", "std_msgs/msg/Float64MultiArray", tension, 1_000) == []
+    assert [m.log_time_ns for m in log_times.add("/aerostat/pose", "geometry_msgs/msg/PoseStamped", pose,
+                                                 59 * 10**9)] == [5_000_000_000]
+    assert log_times.waiting == 1 and log_times.late == 0
+    released = log_times.add("/aerostat/pose", "geometry_msgs/msg/PoseStamped", pose, 61 * 10**9)
+    assert [(m.topic, m.log_time_ns) for m in released] == [("/tether/tension", 0), ("/aerostat/pose", 5_000_000_000)]
+    assert log_times.waiting == 0 and log_times.late == 1
+
+
+def _still_telemetry() -> Telemetry:
+    params = load_params()
+    return CoupledSystem.at_trim(params, kind="gust").telemetry()

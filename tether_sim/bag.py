@@ -434,9 +434,12 @@ class SimTimeLogTimes:
 
     DDS delivers each topic in order (reliable) but not the topics in step with each other: a
     headerless message waits here until a /clock published after it has arrived (by then every
-    earlier one has too), or until :meth:`drain`. /clock messages published more than ``history_s``
-    of wall time before the newest are forgotten; a message older than that (a recorder that many
-    seconds behind on one topic only) takes the oldest kept and is counted in :attr:`late`.
+    earlier one has too), or until :meth:`drain`. Bounds (wall time, by source timestamps): a
+    message still waiting ``history_s`` after a newer message of any topic was published (no /clock
+    coming: its publisher stopped, or none runs) is written at the last /clock known before it, and
+    /clock messages ``history_s`` older than the newest are forgotten (in batches, once twice that
+    old; a headerless message older than those takes the oldest kept); either is counted in
+    :attr:`late`.
     """
 
     def __init__(self, clock_topic: str = "/clock", history_s: float = 60.0) -> None:
@@ -446,21 +449,33 @@ class SimTimeLogTimes:
         self._stamps: list[int] = []  # their stamps
         self._forgotten = False
         self._waiting: list[tuple[int, str, str, bytes]] = []  # (source ns, topic, type, data), ascending source
+        self._newest_ns = 0  # the newest source timestamp of any message
         self.late = 0
 
     def add(self, topic: str, type_name: str, data: bytes, source_ns: int) -> list[TimedMessage]:
         """One message as heard: the messages now ready to write (it, and those a new /clock releases)."""
+        self._newest_ns = max(self._newest_ns, source_ns)
+        ready = self._overdue()
         stamp = header_stamp_ns(type_name, data)
         if stamp is not None:
-            ready = [TimedMessage(topic, type_name, data, stamp, source_ns)]
+            ready.append(TimedMessage(topic, type_name, data, stamp, source_ns))
             if topic == self.clock_topic:
                 self._remember(source_ns, stamp)
                 ready += self._release(lambda source: source < self._sources[-1])
             return ready
         if self._sources and source_ns < self._sources[-1]:
-            return [TimedMessage(topic, type_name, data, self._clock_at(source_ns), source_ns)]
+            ready.append(TimedMessage(topic, type_name, data, self._clock_at(source_ns), source_ns))
+            return ready
         bisect.insort(self._waiting, (source_ns, topic, type_name, data), key=lambda w: w[0])
-        return []
+        return ready
+
+    def _overdue(self) -> list[TimedMessage]:
+        if not self._waiting or self._waiting[0][0] >= self._newest_ns - self._history_ns:
+            return []
+        late = self.late
+        released = self._release(lambda source: source < self._newest_ns - self._history_ns)
+        self.late = late + len(released)  # each once (_clock_at may have counted one already)
+        return released
 
     def drain(self) -> list[TimedMessage]:
         """Every waiting message, at the last /clock known before it (when the recording ends)."""
@@ -479,7 +494,7 @@ class SimTimeLogTimes:
         else:
             self._sources.append(source_ns)
             self._stamps.append(stamp_ns)
-        if len(self._sources) > 1024 and self._sources[0] < self._sources[-1] - self._history_ns:
+        if len(self._sources) > 1024 and self._sources[0] < self._sources[-1] - 2 * self._history_ns:
             cut = bisect.bisect_left(self._sources, self._sources[-1] - self._history_ns)
             del self._sources[:cut], self._stamps[:cut]
             self._forgotten = True
