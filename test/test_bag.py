@@ -396,3 +396,28 @@ def test_sim_time_log_times_do_not_hold_messages_without_a_clock():
 def _still_telemetry() -> Telemetry:
     params = load_params()
     return CoupledSystem.at_trim(params, kind="gust").telemetry()
+
+
+def test_read_bag_in_log_time_order_across_chunks(tmp_path):
+    """A recorder in simulation time writes in arrival order (/wind ahead of the rest): read with
+    log_time_order, a complete file comes out sorted by log time (mcap's index, across chunks);
+    the same bytes cut short have no index and come out in file order."""
+    path = tmp_path / "arrival.mcap"
+    writer = BagWriter(path, chunk_size=1024)
+    written = []
+    for k in range(200):
+        clock_ns, wind_ns = k * 100_000_000, (k + 10) * 100_000_000  # /wind published 1 s ahead of /clock
+        writer.write("/wind", wind_message(wind_ns, 20.0, 0.0), wind_ns)
+        writer.write("/clock", clock_message(clock_ns), clock_ns)
+        written += [wind_ns, clock_ns]
+        if k % 20 == 19:
+            writer.flush()
+    writer._stream.flush()
+    cut = tmp_path / "cut.mcap"
+    shutil.copy(path, cut)
+    writer.close()
+    assert [m.log_time_ns for m in read_bag(path)] == written  # file order
+    ordered = [m.log_time_ns for m in read_bag(path, log_time_order=True)]
+    assert ordered == sorted(written) and ordered != written
+    assert [m.log_time_ns for m in read_bag(path, ["/wind"], log_time_order=True)] == written[0::2]
+    assert [m.log_time_ns for m in read_bag(cut, log_time_order=True)] == written
