@@ -295,16 +295,19 @@ def test_packed_cdr_equals_the_offline_serializer(run):
 
 
 def test_an_offline_bag_that_fails_midway_leaves_no_file(run, tmp_path):
-    """A failure while writing (a time before 0, or the run itself raising) is a BagError that names
-    it, and neither the bag nor its partial file is left: never an unreadable file."""
+    """A failure while writing (a time before 0: a BagError naming it; the run itself raising: its own
+    error) leaves neither the bag nor its partial file: never an unreadable file."""
     params, telemetry = run
     path = tmp_path / "failed.mcap"
 
+    class RunStopped(Exception):
+        pass
+
     def breaks_after_ten():
         yield from telemetry[:10]
-        raise RuntimeError("the run stopped")
+        raise RunStopped("the run stopped")
 
-    with pytest.raises(BagError, match=r"failed.mcap: RuntimeError: the run stopped"):
+    with pytest.raises(RunStopped):
         write_offline_bag(path, breaks_after_ten(), dt=params.sim.dt)
     assert list(tmp_path.iterdir()) == []
     lead_in = [Telemetry(**{**vars(telemetry[0]), "time_s": -params.sim.dt}), *telemetry[:5]]

@@ -818,8 +818,9 @@ def write_offline_bag(
     Returns the :func:`bag_summary` of the finished file.
 
     A time before 0 (``start_ns + t < 0``: an MCAP time is unsigned) raises :class:`BagError`
-    naming it. The file is written atomically (:class:`BagWriter` ``atomic``): on any failure
-    ``path`` is left absent, never half-written, and a :class:`BagError` says why.
+    naming it, as does a file that cannot be written. The file is written atomically
+    (:class:`BagWriter` ``atomic``): on any failure, also one raised by ``telemetry`` itself (which
+    then propagates unchanged), ``path`` is not written, never left half-written.
     """
     if not (math.isfinite(dt) and dt > 0.0):
         raise ValueError(f"dt = {dt!r} s: expected a positive finite step")
@@ -839,8 +840,8 @@ def write_offline_bag(
     except BagError as exc:
         reason = str(exc)
         raise BagError(reason if reason.startswith("cannot write") else f"cannot write {path}: {reason}") from None
-    except Exception as exc:  # anything else that stops the writing: the reason, and no half-written file
-        raise BagError(f"cannot write {path}: {type(exc).__name__}: {exc}") from exc
+    except OSError as exc:  # the disk (full, gone): the reason; the partial file is gone
+        raise BagError(f"cannot write {path}: {exc.strerror or exc}") from None
     return bag_summary(path)
 
 

@@ -474,6 +474,8 @@ def _write_bag(path: str, recorded: list[Any], params: Params) -> dict[str, Any]
         summary = write_offline_bag(path, kept, breaking_load=params.tether.breaking_load, dt=params.sim.dt)
     except BagError as exc:
         raise ValueError(f"--bag: {exc}") from None
+    except Exception as exc:  # the run is computed: whatever fails here is the writing (no file is left)
+        raise ValueError(f"--bag: cannot write {path}: {type(exc).__name__}: {exc}") from None
     left_out = -recorded[0].time_s if len(kept) < len(recorded) else 0.0
     return {"file": str(path), "messages": summary.message_count, "start_s": summary.start_ns * 1e-9,
             "duration_s": summary.duration_s, "lead_in_left_out_s": left_out}
