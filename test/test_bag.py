@@ -300,14 +300,14 @@ def test_an_offline_bag_that_fails_midway_leaves_no_file(run, tmp_path):
     params, telemetry = run
     path = tmp_path / "failed.mcap"
 
-    class RunStopped(Exception):
+    class RunStoppedError(Exception):
         pass
 
     def breaks_after_ten():
         yield from telemetry[:10]
-        raise RunStopped("the run stopped")
+        raise RunStoppedError("the run stopped")
 
-    with pytest.raises(RunStopped):
+    with pytest.raises(RunStoppedError):
         write_offline_bag(path, breaks_after_ten(), dt=params.sim.dt)
     assert list(tmp_path.iterdir()) == []
     lead_in = [Telemetry(**{**vars(telemetry[0]), "time_s": -params.sim.dt}), *telemetry[:5]]
