@@ -4,7 +4,8 @@ One suite per module (own domain id, localhost discovery); an in-process listene
 topic. Checks: every topic with its documented type and rate, latency, the quaternion against the
 model's pitch, the README's ground-station example, bad /wind refused while publishing goes on,
 parameters refused at run time with a reason, the breaking-load ERROR, the services, and the
-recorder's file after SIGTERM read back by rosbags with every message deserialized.
+recorder's file after SIGTERM read back by rosbags with every message deserialized, each logged at
+its receive time (after its stamp and its publication).
 """
 
 from __future__ import annotations
@@ -29,7 +30,7 @@ from rclpy.parameter import Parameter
 from ros_harness import ROOT, listening, ros_graph, wait_until
 from std_srvs.srv import Trigger
 
-from tether_sim.bag import bag_summary
+from tether_sim.bag import bag_summary, decode, read_bag
 from tether_sim.frames import pitch_from_quaternion, pitch_to_quaternion
 from tether_sim.interfaces import definition
 from tether_sim.messages import TOPICS
@@ -252,5 +253,12 @@ def test_recorder_finalizes_on_sigterm_and_rosbags_reads_everything(suite):
             reader.deserialize(raw, connection.msgtype)
             count += 1
     assert count == summary.message_count
+    # real time: the log time is the receive time (recorder_node's rule), so on one host every pose was
+    # stamped (its step's wall-clock time), then published (DDS source time), then heard, in that order
+    poses = [(m.log_time_ns, m.publish_time_ns, decode(m.type, m.data).header.stamp)
+             for m in read_bag(suite.bag, ["/aerostat/pose"])]
+    assert len(poses) > 50
+    for log_ns, publish_ns, stamp in poses:
+        assert stamp.sec * 1_000_000_000 + stamp.nanosec < publish_ns < log_ns
     print(f"\nlive bag: {summary.message_count} messages, {summary.bytes} bytes, {summary.duration_s:.1f} s "
           f"({summary.bytes * 60 / summary.duration_s / 1e6:.2f} MB per minute in real time)")
