@@ -17,7 +17,18 @@ from conftest import ros_missing
 from mcap.reader import make_reader
 
 from tether_sim import interfaces
-from tether_sim.bag import BagError, BagWriter, bag_summary, decode, read_bag, repair_bag, serialize, write_offline_bag
+from tether_sim.bag import (
+    BagError,
+    BagWriter,
+    SimTimeLogTimes,
+    bag_summary,
+    decode,
+    header_stamp_ns,
+    read_bag,
+    repair_bag,
+    serialize,
+    write_offline_bag,
+)
 from tether_sim.frames import pitch_from_quaternion
 from tether_sim.messages import (
     TOPICS,
@@ -281,3 +292,135 @@ def test_packed_cdr_equals_the_offline_serializer(run):
     with pytest.raises(ValueError):
         decode_vector3_stamped(data[:-8])
     assert decode_vector3_stamped(b"\x00\x07\x00\x00" + data[4:]) is None  # not plain CDR: rclpy decodes it
+
+
+def test_an_offline_bag_that_fails_midway_leaves_no_file(run, tmp_path):
+    """A failure while writing (a time before 0: a BagError naming it; the run itself raising: its own
+    error) leaves neither the bag nor its partial file: never an unreadable file."""
+    params, telemetry = run
+    path = tmp_path / "failed.mcap"
+
+    class RunStoppedError(Exception):
+        pass
+
+    def breaks_after_ten():
+        yield from telemetry[:10]
+        raise RunStoppedError("the run stopped")
+
+    with pytest.raises(RunStoppedError):
+        write_offline_bag(path, breaks_after_ten(), dt=params.sim.dt)
+    assert list(tmp_path.iterdir()) == []
+    lead_in = [Telemetry(**{**vars(telemetry[0]), "time_s": -params.sim.dt}), *telemetry[:5]]
+    with pytest.raises(BagError, match=r"t = -0.1 s is before the bag's time 0"):
+        write_offline_bag(path, lead_in, dt=params.sim.dt)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_header_stamp_is_the_stamp_rosbags_decodes(run):
+    """header_stamp_ns reads the bytes of every suite type as rosbags' deserializer does (both byte
+    orders), and None for the headerless /tether/tension."""
+    from rosbags.typesys import Stores, get_typestore
+
+    store = get_typestore(Stores.ROS2_JAZZY)
+    _, telemetry = run
+    t_ns = 1_234_567_890_123  # sec 1234, a nanosecond part that needs all its bits
+    messages = {f"/{name}": message for name, message in telemetry_messages(telemetry[5], t_ns).items()}
+    messages["/clock"] = clock_message(t_ns)
+    messages["/wind"] = wind_message(t_ns, 20.0, 1.5)
+    messages["/diagnostics"] = diagnostics_message(t_ns, [DiagnosticStatus(0, "x", "ok")])
+    assert set(messages) == {info.topic for info in TOPICS}
+    for topic, message in messages.items():
+        little = serialize(message)
+        decoded = store.deserialize_cdr(little, message[0])
+        stamp = decoded.header.stamp if hasattr(decoded, "header") else getattr(decoded, "clock", None)
+        big = store.serialize_cdr(decoded, message[0], little_endian=False)
+        for data in (little, bytes(big)):
+            if stamp is None:
+                assert topic == "/tether/tension" and header_stamp_ns(message[0], data) is None
+            else:
+                assert header_stamp_ns(message[0], data) == stamp.sec * 10**9 + stamp.nanosec == t_ns, topic
+
+
+def test_sim_time_log_times_give_each_message_its_step_s_stamp(run):
+    """The recorder's rule (SimTimeLogTimes) on the order aerostat_node publishes in fast mode (/clock
+    t_k, then every output of step k, then /clock t_k+1; source timestamps rising), heard in an
+    order that keeps each topic's sequence but shuffles the topics against each other: every
+    stamped message at its stamp, every /tether/tension at the stamp of its step, none lost."""
+    import random
+
+    _, telemetry = run
+    dt_ns = 100_000_000
+    published: dict[str, list[tuple[int, int, str, bytes]]] = {}  # topic -> (source, step stamp, type, data)
+    source = 1_000
+    for k, tel in enumerate(telemetry):
+        t_ns = k * dt_ns
+        outputs = {"/clock": clock_message(t_ns),
+                   **{f"/{name}": m for name, m in telemetry_messages(tel, t_ns).items()}}
+        for topic, (type_name, fields) in outputs.items():
+            source += 7
+            published.setdefault(topic, []).append((source, t_ns, type_name, serialize((type_name, fields))))
+    published["/winch/command"] = [(500, 0, "std_msgs/msg/Float64", serialize(("std_msgs/msg/Float64",
+                                                                                {"data": 0.3})))]
+    for seed in range(5):
+        order = random.Random(seed)
+        queues = {topic: list(items) for topic, items in published.items()}
+        log_times = SimTimeLogTimes()
+        written = []
+        while queues:
+            topic = order.choice(sorted(queues))
+            source_ns, _, type_name, data = queues[topic].pop(0)
+            if not queues[topic]:
+                del queues[topic]
+            written += log_times.add(topic, type_name, data, source_ns)
+        written += log_times.drain()
+        assert log_times.waiting == 0 and log_times.late == 0
+        assert len(written) == sum(len(items) for items in published.values())
+        by_source = {source_ns: stamp for items in published.values() for source_ns, stamp, _, _ in items}
+        for w in written:
+            assert w.log_time_ns == by_source[w.publish_time_ns], (seed, w.topic)
+
+
+def test_sim_time_log_times_do_not_hold_messages_without_a_clock():
+    """No /clock at all (a recorder in simulation time with nothing publishing it): a headerless
+    message is held only until a message published history_s later is heard, then written at ROS
+    time 0 and counted as late; nothing is kept without bound."""
+    tension = serialize(("std_msgs/msg/Float64MultiArray", {"data": [1.0, 2.0]}))
+    pose = serialize(telemetry_messages(_still_telemetry(), 5_000_000_000, ["aerostat/pose"])["aerostat/pose"])
+    log_times = SimTimeLogTimes(history_s=60.0)
+    assert log_times.add("/tether/tension", "std_msgs/msg/Float64MultiArray", tension, 1_000) == []
+    assert [m.log_time_ns for m in log_times.add("/aerostat/pose", "geometry_msgs/msg/PoseStamped", pose,
+                                                 59 * 10**9)] == [5_000_000_000]
+    assert log_times.waiting == 1 and log_times.late == 0
+    released = log_times.add("/aerostat/pose", "geometry_msgs/msg/PoseStamped", pose, 61 * 10**9)
+    assert [(m.topic, m.log_time_ns) for m in released] == [("/tether/tension", 0), ("/aerostat/pose", 5_000_000_000)]
+    assert log_times.waiting == 0 and log_times.late == 1
+
+
+def _still_telemetry() -> Telemetry:
+    params = load_params()
+    return CoupledSystem.at_trim(params, kind="gust").telemetry()
+
+
+def test_read_bag_in_log_time_order_across_chunks(tmp_path):
+    """A recorder in simulation time writes in arrival order (/wind ahead of the rest): read with
+    log_time_order, a complete file comes out sorted by log time (mcap's index, across chunks);
+    the same bytes cut short have no index and come out in file order."""
+    path = tmp_path / "arrival.mcap"
+    writer = BagWriter(path, chunk_size=1024)
+    written = []
+    for k in range(200):
+        clock_ns, wind_ns = k * 100_000_000, (k + 10) * 100_000_000  # /wind published 1 s ahead of /clock
+        writer.write("/wind", wind_message(wind_ns, 20.0, 0.0), wind_ns)
+        writer.write("/clock", clock_message(clock_ns), clock_ns)
+        written += [wind_ns, clock_ns]
+        if k % 20 == 19:
+            writer.flush()
+    writer._stream.flush()
+    cut = tmp_path / "cut.mcap"
+    shutil.copy(path, cut)
+    writer.close()
+    assert [m.log_time_ns for m in read_bag(path)] == written  # file order
+    ordered = [m.log_time_ns for m in read_bag(path, log_time_order=True)]
+    assert ordered == sorted(written) and ordered != written
+    assert [m.log_time_ns for m in read_bag(path, ["/wind"], log_time_order=True)] == written[0::2]
+    assert [m.log_time_ns for m in read_bag(cut, log_time_order=True)] == written
