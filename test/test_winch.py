@@ -35,7 +35,7 @@ from tether_sim.cable import (
 from tether_sim.params import load_params
 from tether_sim.simulation import Simulation
 from tether_sim.statics import static_between
-from tether_sim.winch import LIMIT_REACHED_M, Winch, WinchProfile
+from tether_sim.winch import LIMIT_REACHED_M, CommandSourceError, Winch, WinchProfile, joint_command_speed
 
 # --------------------------------------------------------------------------------------------
 # The winch model
@@ -125,6 +125,40 @@ def test_a_lost_controller_decelerates_to_rest_and_brakes() -> None:
             assert new.brake and new.speed_mps == 0.0
     assert winch.state.timed_out and winch.state.brake
     assert winch.state.length_m - length_at_silence == pytest.approx(1.5**2 / (2 * 0.5), abs=1e-9)
+
+
+def test_one_command_source_holds_the_winch_until_it_falls_silent_for_the_timeout() -> None:
+    """Two sources at once (+0.3 on A, -0.3 on B, as the node's two topics): the first holds the winch, the other is
+    refused (named, counted, nothing changed) until A has given no valid command for ``command_timeout``; then B
+    takes over. A NaN from A does not extend its hold (silence means no valid command)."""
+    winch = _winch(**{"winch.drive": "ideal", "winch.command_timeout": 1.0})
+    assert winch.source_in_force(0.0) == ""
+    winch.command(0.3, 0.0, "A")
+    for t in (0.0, 0.5, 1.0):  # within the timeout of A's command at t = 0: B is refused
+        with pytest.raises(CommandSourceError, match=r"from B refused: the winch follows A .*command_timeout"):
+            winch.command(-0.3, t, "B")
+        assert winch.commanded_mps == 0.3 and winch.source_in_force(t) == "A"
+    assert winch.foreign_commands == 3
+    winch.command(0.2, 1.0, "A")  # A keeps commanding: its hold runs from its latest valid command
+    with pytest.raises(ValueError):
+        winch.command(math.nan, 1.9, "A")  # refused, and not a command: the hold still runs from t = 1.0
+    with pytest.raises(CommandSourceError):
+        winch.command(-0.3, 2.0, "B")  # 1.0 s after A's last valid command: not more than the timeout
+    assert winch.source_in_force(2.0 + 1e-9) == ""  # A silent for longer than the timeout: nobody holds
+    assert winch.command(-0.3, 2.1, "B").speed_mps == -0.3
+    assert winch.source_in_force(2.1) == "B" and winch.commanded_mps == -0.3
+    with pytest.raises(CommandSourceError, match="follows B"):
+        winch.command(0.3, 2.2, "A")
+    winch.reset(winch.params.min_length + 10.0, 3.0)  # a reset forgets the source with the command
+    assert winch.source_in_force(3.0) == "" and winch.command(0.3, 3.0, "A").speed_mps == 0.3
+
+
+def test_a_joint_state_command_gives_the_winch_velocity_or_says_why_not() -> None:
+    assert joint_command_speed(["arm", "winch"], [], [0.1, -0.4], []) == -0.4  # the velocity of 'winch', by index
+    assert joint_command_speed(["arm"], [], [0.1], []) is None  # not a command for the winch
+    with pytest.raises(ValueError, match=r"1 position, 0 velocity, 0 effort values for 1 names: the winch is "
+                                         r"speed-controlled"):
+        joint_command_speed(["winch"], [900.0], [], [])
 
 
 def test_bad_commands_alone_end_in_the_brake() -> None:

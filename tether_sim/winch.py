@@ -25,6 +25,18 @@ Per step ``t_old -> t_new`` (:meth:`Winch.motion`), in this order:
    at the limit it is commanded towards); it holds the drum at speed 0 and is released by a command that
    the winch can follow.
 
+Command sources. A winch may be commanded from more than one place (the node's ``/winch/command`` and
+its ros2_control joint command topic); one source is in force at a time. Each command names its source
+(:meth:`Winch.command`); the rule:
+
+* the first source to give a valid command holds the winch;
+* it holds it as long as its last valid command is within ``command_timeout`` (the winch has not timed
+  out on it): a command from another source meanwhile is refused (:class:`CommandSourceError`, counted
+  in :attr:`Winch.foreign_commands`) and changes nothing;
+* once the source in force has been silent (no valid command) for ``command_timeout``, the winch times
+  out on it (decelerates and brakes, step 1), and the next valid command from any source takes over;
+* a reset forgets the source with the command.
+
 Stopping distance. Decelerating from ``v`` by ``a dt`` per step, the trapezoid covers
 ``sum_k dt (v_k + v_{k+1})/2 <= v^2/(2a) + v dt/2``; step 4 keeps ``D_after >= v_new^2/(2a) + v_new dt/2``
 (``D_after`` the distance left after the step), so the winch never passes a limit.
@@ -34,6 +46,7 @@ from __future__ import annotations
 
 import csv
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
 
@@ -70,6 +83,34 @@ class CommandResult:
     clipped: bool
 
 
+WINCH_JOINT = "winch"
+"""The winch's joint name in sensor_msgs/JointState (ros2_control's topic-based commands and states)."""
+
+
+def joint_command_speed(names: Sequence[str], positions: Sequence[float], velocities: Sequence[float],
+                        efforts: Sequence[float]) -> float | None:
+    """The reel-speed command (m/s, + pays out) in a ros2_control topic-based JointState command, or None.
+
+    None when the message does not name :data:`WINCH_JOINT` (a command for other joints). The winch is
+    speed-controlled, and ros2_control fills only a joint's command interfaces, so a command for it must
+    carry one velocity per name; otherwise (a position or effort command) ValueError says what came.
+    """
+    names = list(names)
+    if WINCH_JOINT not in names:
+        return None
+    if len(velocities) != len(names):
+        raise ValueError(
+            f"refused a command for '{WINCH_JOINT}' with {len(positions)} position, {len(velocities)} velocity, "
+            f"{len(efforts)} effort values for {len(names)} names: the winch is speed-controlled (expected one "
+            "velocity per name, m/s, + pays out)"
+        )
+    return float(velocities[names.index(WINCH_JOINT)])
+
+
+class CommandSourceError(ValueError):
+    """A command from a source other than the one in force (module docstring, "Command sources")."""
+
+
 class Winch:
     """The winch's state and logic (module docstring). Starts braked at ``length`` (m) at ``time`` (s).
 
@@ -89,15 +130,27 @@ class Winch:
         self.command_time_s = -math.inf  # when it was given (s); -inf: never
         self.clipped_commands = 0
         self.refused_commands = 0
+        self.source = ""  # the source of the last valid command ('' before the first)
+        self.foreign_commands = 0  # commands refused because another source was in force
 
     # -- input ------------------------------------------------------------------------------
-    def command(self, speed_mps: float, time_s: float) -> CommandResult:
-        """Reel-speed command ``speed_mps`` (m/s, + pays out) given at simulation time ``time_s`` (s).
+    def command(self, speed_mps: float, time_s: float, source: str = "") -> CommandResult:
+        """Reel-speed command ``speed_mps`` (m/s, + pays out) from ``source`` at simulation time ``time_s`` (s).
 
         Beyond ``±max_speed`` it is clipped (``clipped`` in the result, counted in
         :attr:`clipped_commands`). NaN or infinity raises ValueError and changes nothing: the last valid
         command stays in force and its timeout keeps running (a stream of bad commands ends in the brake).
+        A command from another source than the one in force (:meth:`source_in_force`) raises
+        :class:`CommandSourceError` and changes nothing (module docstring, "Command sources").
         """
+        holder = self.source_in_force(time_s)
+        if holder and source != holder:
+            self.foreign_commands += 1
+            raise CommandSourceError(
+                f"winch command from {source or 'an unnamed source'} refused: the winch follows {holder} "
+                f"(its last valid command {time_s - self.command_time_s:.2f} s ago); another source takes over "
+                f"once {holder} has given none for {self.params.command_timeout:g} s (winch.command_timeout)"
+            )
         speed = float(speed_mps)
         if not math.isfinite(speed):
             self.refused_commands += 1
@@ -112,7 +165,15 @@ class Winch:
             speed = math.copysign(limit, speed)
         self.commanded_mps = speed
         self.command_time_s = float(time_s)
+        self.source = source
         return CommandResult(speed, clipped)
+
+    def source_in_force(self, time_s: float) -> str:
+        """The source that holds the winch at ``time_s`` (s): that of the last valid command, while it is within
+        ``command_timeout``; '' when none does (never commanded, or timed out)."""
+        if not math.isfinite(self.command_time_s) or self.timed_out(time_s):
+            return ""
+        return self.source
 
     def timed_out(self, time_s: float) -> bool:
         """True when a command was given once and the last valid one is older than ``command_timeout`` at ``time_s``."""
@@ -177,6 +238,7 @@ class Winch:
                              reference_mps=0.0, brake=True, timed_out=False, limit="")
         self.commanded_mps = 0.0
         self.command_time_s = -math.inf
+        self.source = ""
 
 
 @dataclass(frozen=True)
@@ -244,4 +306,14 @@ def winch_motions(winch: Winch, profile: WinchProfile, step_ends: Array) -> tupl
     return lengths, speeds, states
 
 
-__all__ = ["LIMIT_REACHED_M", "CommandResult", "Winch", "WinchProfile", "WinchState", "winch_motions"]
+__all__ = [
+    "LIMIT_REACHED_M",
+    "WINCH_JOINT",
+    "CommandResult",
+    "CommandSourceError",
+    "Winch",
+    "WinchProfile",
+    "WinchState",
+    "joint_command_speed",
+    "winch_motions",
+]
