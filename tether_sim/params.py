@@ -91,10 +91,17 @@ def _spec(
     lo_open: bool = False,
     hi_open: bool = False,
     choices: tuple[str, ...] | None = None,
+    at_once: bool = False,
 ) -> Any:
-    """A dataclass field with no default and its documentation and range in the metadata."""
+    """A dataclass field with no default and its documentation and range in the metadata.
+
+    ``at_once``: a running simulator (``aerostat_node``) applies a change of the key at once, because
+    it reads the key afresh at every use; otherwise the change takes effect when the simulator is
+    rebuilt from trim (its ``~/reset``), since the trim, the compiled step and the winch are built from it.
+    """
     return field(
         metadata={
+            "at_once": at_once,
             "unit": unit,
             "doc": doc,
             "lo": lo,
@@ -160,6 +167,7 @@ class TetherParams:
         lo=0.0,
         lo_open=True,
         hi=1.0e8,
+        at_once=True,
     )
 
 
@@ -835,6 +843,12 @@ class ParameterSpec:
     choices: tuple[str, ...] | None
     lo_open: bool = False
     hi_open: bool = False
+    at_once: bool = False
+
+    @property
+    def applies(self) -> str:
+        """When a running simulator applies a change: ``'at once'`` or ``'at ~/reset'`` (``_spec``'s ``at_once``)."""
+        return "at once" if self.at_once else "at ~/reset"
 
     def check(self, value: Any) -> Any:
         """``value`` converted to this parameter's kind, or :class:`ParameterError` naming the key and the range."""
@@ -873,5 +887,6 @@ def _spec_table() -> dict[str, ParameterSpec]:
                 choices=meta["choices"],
                 lo_open=meta["lo_open"],
                 hi_open=meta["hi_open"],
+                at_once=meta["at_once"],
             )
     return specs

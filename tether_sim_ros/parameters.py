@@ -14,10 +14,18 @@ the allowed text; ROS ranges are closed, so an open end is enforced by the check
   with status 2).
 * At run time, a change that fails validation is refused with the reason (``ros2 param set`` shows
   it); an accepted change is handed to the node's ``on_change`` callback.
+* Types are fixed at declaration (a float stays a float): an integer given for a float key
+  (``-p tether.length:=900`` at start, ``1`` at run time) is taken as that float, an integral float
+  for an integer key as that integer; any other type is refused with the reason.
+* When a change applies (:meth:`ParameterSet.applies`) comes from the table: a physics key's
+  :attr:`tether_sim.params.ParameterSpec.applies`, a node parameter's ``at_once``; ``read-only``
+  keys are refused at run time. The changes that apply at the simulator's reset wait in
+  :attr:`ParameterSet.pending` until the node takes them (:meth:`ParameterSet.take_pending`).
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -50,7 +58,9 @@ class NodeParameter:
     """A node's own parameter: name, default, unit, meaning and allowed values.
 
     ``kind`` is float, int, bool, str or list (a list of strings); the range ``[lo, hi]`` (open ends
-    with ``lo_open``/``hi_open``) applies to numbers, ``choices`` to strings.
+    with ``lo_open``/``hi_open``) applies to numbers, ``choices`` to strings. ``at_once``: a change at
+    run time takes effect at once (True) or at the node's next ``~/reset`` (False); ``read_only``
+    keys are set at start only.
     """
 
     name: str
@@ -64,6 +74,12 @@ class NodeParameter:
     hi_open: bool = False
     choices: tuple[str, ...] | None = None
     read_only: bool = False
+    at_once: bool = True
+
+    @property
+    def applies(self) -> str:
+        """When a change at run time takes effect: ``'at once'``, ``'at ~/reset'`` or ``'read-only'``."""
+        return "read-only" if self.read_only else "at once" if self.at_once else "at ~/reset"
 
     def allowed(self) -> str:
         """The allowed values as text, as the parameter table writes them (:func:`tether_sim.params.range_text`)."""
@@ -78,13 +94,16 @@ class NodeParameter:
         return check_value(self.name, value, self.kind, self.lo, self.hi, self.lo_open, self.hi_open, self.choices)
 
 
-def _descriptor(description: str, unit: str, allowed: str, kind: type, lo: Any, hi: Any, read_only: bool) -> Any:
+_TYPES = {float: Parameter.Type.DOUBLE, int: Parameter.Type.INTEGER}
+
+
+def _descriptor(description: str, unit: str, allowed: str, kind: type, lo: Any, hi: Any, read_only: bool,
+                applies: str) -> Any:
+    text = f"{description} [{unit}]" if unit not in ("", "-") else description
     descriptor = ParameterDescriptor(
-        description=f"{description} [{unit}]" if unit not in ("", "-") else description,
+        description=f"{text}; a change applies {applies}" if applies != "read-only" else f"{text}; read-only",
         additional_constraints=allowed,
         read_only=read_only,
-        # ints are accepted for floats (-p tether.length:=900) and converted by the validation
-        dynamic_typing=kind is float,
     )
     if kind is float and lo is not None and hi is not None:
         descriptor.floating_point_range = [FloatingPointRange(from_value=float(lo), to_value=float(hi), step=0.0)]
@@ -125,14 +144,19 @@ class ParameterSet:
             raise StartupParameterError(str(exc)) from None
         defaults = _flat(base)
         values: dict[str, Any] = {}
+        self._kinds: dict[str, type] = {}
+        self._applies: dict[str, str] = {}
         for name, spec in self._physics.items():
-            descriptor = _descriptor(spec.doc, spec.unit, spec.allowed, spec.kind, spec.lo, spec.hi, False)
-            values[name] = self._declare(name, defaults[name], descriptor, spec.allowed)
+            self._kinds[name], self._applies[name] = spec.kind, spec.applies
+            descriptor = _descriptor(spec.doc, spec.unit, spec.allowed, spec.kind, spec.lo, spec.hi, False,
+                                     spec.applies)
+            values[name] = self._declare(name, defaults[name], descriptor, spec.allowed, spec.kind)
         own_values: dict[str, Any] = {}
         for name, p in self._own.items():
-            descriptor = _descriptor(p.description, p.unit, p.allowed(), p.kind, p.lo, p.hi, p.read_only)
+            self._kinds[name], self._applies[name] = p.kind, p.applies
+            descriptor = _descriptor(p.description, p.unit, p.allowed(), p.kind, p.lo, p.hi, p.read_only, p.applies)
             default = Parameter.Type.STRING_ARRAY if p.kind is list and not p.default else p.default
-            raw = self._declare(name, default, descriptor, p.allowed())
+            raw = self._declare(name, default, descriptor, p.allowed(), p.kind)
             try:
                 own_values[name] = p.check(raw)
             except ParameterError as exc:
@@ -142,17 +166,60 @@ class ParameterSet:
         except ParameterError as exc:
             raise StartupParameterError(str(exc)) from None
         self.values: dict[str, Any] = own_values
+        self.pending: dict[str, Any] = {}
+        """Accepted changes that apply at the next ``~/reset`` (name: value), until :meth:`take_pending`."""
+        node.add_pre_set_parameters_callback(self._convert)
         node.add_on_set_parameters_callback(self._validate)
         node.add_post_set_parameters_callback(self._apply)
 
-    def _declare(self, name: str, default: Any, descriptor: Any, allowed: str) -> Any:
+    def _declare(self, name: str, default: Any, descriptor: Any, allowed: str, kind: type) -> Any:
+        """Declare ``name`` with its type fixed by ``default``; an integer override of a float key is taken as that
+        float (and an integral float for an integer key as that integer), any other type is refused."""
+        node = self._node
         try:
-            return self._node.declare_parameter(name, default, descriptor).value
-        except (InvalidParameterValueException, InvalidParameterTypeException) as exc:
+            return node.declare_parameter(name, default, descriptor).value
+        except InvalidParameterTypeException:
+            if kind not in _TYPES:
+                raise StartupParameterError(f"{name}: wrong type; expected {allowed}") from None
+        except InvalidParameterValueException as exc:
             raise StartupParameterError(f"{name}: {exc}; expected {allowed}") from None
+        # the override has the other numeric type (or none): declare it as given, check it, then fix the type
+        loose = ParameterDescriptor()
+        loose.dynamic_typing = True
+        given = node.declare_parameter(name, default, loose).value
+        try:
+            value = check_value(name, given, kind)
+        except ParameterError as exc:
+            raise StartupParameterError(f"{exc} (the type of {name} is fixed: {allowed})") from None
+        node.set_descriptor(name, descriptor, Parameter(name, _TYPES[kind], value).get_parameter_value())
+        return value
 
     def __getitem__(self, name: str) -> Any:
         return self.values[name]
+
+    def applies(self, name: str) -> str:
+        """When a change of ``name`` takes effect: ``'at once'``, ``'at ~/reset'`` or ``'read-only'``."""
+        return self._applies[name]
+
+    def take_pending(self) -> dict[str, Any]:
+        """The changes waiting for the reset (:attr:`pending`), forgotten here: the caller applies them now."""
+        pending, self.pending = self.pending, {}
+        return pending
+
+    def _convert(self, parameters: list[Parameter]) -> list[Parameter]:
+        """rclpy's pre-set hook: an integer for a float key becomes that float, an integral float for an integer
+        key that integer, so a value keeps its declared type (anything else reaches rclpy's type check)."""
+        converted = []
+        for parameter in parameters:
+            kind = self._kinds.get(parameter.name)
+            value = parameter.value
+            if kind is float and parameter.type_ is Parameter.Type.INTEGER:
+                parameter = Parameter(parameter.name, Parameter.Type.DOUBLE, float(value))
+            elif (kind is int and parameter.type_ is Parameter.Type.DOUBLE and math.isfinite(value)
+                  and float(value).is_integer()):
+                parameter = Parameter(parameter.name, Parameter.Type.INTEGER, int(value))
+            converted.append(parameter)
+        return converted
 
     def _check(self, parameters: Sequence[Parameter]) -> tuple[Params, dict[str, Any]]:
         physics: dict[str, Any] = {}
@@ -177,6 +244,7 @@ class ParameterSet:
         self.params = params
         self.values.update(own)
         changes = {p.name: p.value for p in parameters if p.name in self._physics or p.name in self._own}
+        self.pending.update({name: value for name, value in changes.items() if self._applies[name] == "at ~/reset"})
         if changes and self._on_change is not None:
             self._on_change(changes)
 
