@@ -5,6 +5,8 @@ from __future__ import annotations
 import threading
 import time
 
+import pytest
+
 from tether_sim_ros.timing import SLOT_ROUNDOFF, RealTimeLoop, RealTimePacer
 
 
@@ -71,3 +73,58 @@ def test_loop_takes_each_step_when_due_and_sleeps_in_between():
         assert when >= pacer.t0 + k * pacer.dt - SLOT_ROUNDOFF * pacer.dt
     assert pacer.early == 0
     assert len(woken) >= 10 and woken == sorted(woken)  # woken for the steps, before each batch
+
+
+@pytest.mark.filterwarnings("ignore::pytest.PytestUnhandledThreadExceptionWarning")  # the bare loop's, wanted
+def test_an_exception_in_the_loop_is_a_failure_and_stepping_resumes_after_it_is_cleared():
+    """A step that raises: ``failed`` gets the exception (lock held), the thread lives on and, while the owner
+    holds the failure (``running()`` False), takes no step; once cleared (a reset) it steps again. Without a
+    ``failed`` handler the exception ends the thread, and :meth:`RealTimeLoop.start` starts a new one."""
+    pacer = RealTimePacer(dt=0.01, max_catchup=3)
+    lock = threading.RLock()
+    failures: list[Exception] = []
+    taken: list[int] = []
+    resumed = threading.Event()
+
+    def step() -> bool:
+        taken.append(len(taken))
+        if len(taken) == 5:
+            raise ZeroDivisionError("injected")
+        if failures and len(taken) >= 10:
+            resumed.set()
+        return True
+
+    def failed(exc: Exception) -> None:
+        assert lock._is_owned()  # type: ignore[attr-defined]
+        failures.append(exc)
+
+    holding = threading.Event()
+    loop = RealTimeLoop(lambda: pacer, lock, lambda: not failures or not holding.is_set(), step, lambda: None,
+                        lambda: True, failed=failed)
+    holding.set()
+    pacer.start()
+    loop.start()
+    try:
+        deadline = time.monotonic() + 10.0
+        while not failures and time.monotonic() < deadline:
+            time.sleep(0.01)
+        assert len(failures) == 1 and isinstance(failures[0], ZeroDivisionError)
+        time.sleep(0.1)  # ten steps' time: none is taken while the failure is held
+        assert len(taken) == 5 and loop._thread.is_alive()
+        holding.clear()  # the owner's reset
+        loop.wake()
+        assert resumed.wait(timeout=10.0)
+    finally:
+        loop.stop()
+
+    calls = []
+    bare = RealTimeLoop(lambda: pacer, lock, lambda: True, lambda: calls.append(1) or 1 / 0, lambda: None,
+                        lambda: True)
+    pacer.start()
+    bare.start()
+    bare._thread.join(timeout=10.0)
+    assert not bare._thread.is_alive() and calls == [1]  # no handler: the exception ended the thread
+    first = bare._thread
+    bare.start()  # a thread runs once: start makes a new one
+    bare._thread.join(timeout=10.0)
+    assert bare._thread is not first and calls == [1, 1]

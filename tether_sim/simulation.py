@@ -243,8 +243,8 @@ class Simulation:
     def advance(self) -> Telemetry | None:
         """:meth:`step` for a front end that must keep running: the telemetry, or None after a failure.
 
-        A solver failure, a pass below the anchor (``fail``) or a non-finite state sets
-        :attr:`failure` (the reason) and holds the last good state until :meth:`reset`.
+        A solver failure, a pass below the anchor (``fail``), a non-finite state or any other exception
+        sets :attr:`failure` (the reason) and holds the last good state until :meth:`reset`.
         """
         if self.failure:
             return None
@@ -257,11 +257,12 @@ class Simulation:
         except CoupledSolverError as exc:
             self.failure = f"solver failure, holding the last good state (t = {self.time:.3f} s): {exc}"
             return None
-        except (GroundClearanceError, NonFiniteError) as exc:  # GroundClearanceError: sim.below_anchor fail
+        except Exception as exc:  # GroundClearanceError (sim.below_anchor fail), NonFiniteError, or a fault in the step
             self.system.state_vector, self.system.time = saved[0], saved[1]
             self.winch.accept(saved[2])
             self.system.solver.restore_reel(saved[3])
-            kind = "non-finite state, nothing published" if isinstance(exc, NonFiniteError) else "below the anchor"
+            kind = ("non-finite state, nothing published" if isinstance(exc, NonFiniteError) else "below the anchor"
+                    if isinstance(exc, GroundClearanceError) else f"simulator error ({type(exc).__name__})")
             self.failure = f"{kind}, holding the last good state (t = {self.time:.3f} s): {exc}"
             return None
         return telemetry
@@ -524,6 +525,20 @@ class StreamedSimulation:
     def failure(self) -> str:
         return self.simulation.failure
 
+    def fail(self, where: str, exc: BaseException) -> None:
+        """A front end's fault ``exc`` while ``where`` (e.g. 'publishing'): a failure like a solver's, the state
+        held as it is (the last step completed or none was begun), reported until :meth:`reset`."""
+        if not self.simulation.failure:
+            self.simulation.failure = (f"simulator error ({type(exc).__name__} while {where}), holding the last good "
+                                       f"state (t = {self.time:.3f} s): {exc}")
+
+    # -- the winch --------------------------------------------------------------------------
+    def command_winch(self, speed_mps: float, source: str) -> CommandResult:
+        """A reel-speed command (m/s, + pays out) from ``source`` (e.g. the topic) now: :meth:`Winch.command`
+        (clipped to ``winch.max_speed``; ValueError for NaN/inf; CommandSourceError while another source holds the
+        winch)."""
+        return self.simulation.winch.command(speed_mps, self.time, source)
+
     # -- the wind ---------------------------------------------------------------------------
     def receive(self, t: float, wind_x: float, wind_z: float) -> None:
         """Add the sample (m/s) measured at ``t`` (s, simulation time).
@@ -624,8 +639,18 @@ class StreamedSimulation:
                     "latest_sample_time_s": "none" if latest is None else f"{latest:.3f}",
                 },
             ),
-            winch_status(name, self.simulation),
+            self._winch_status(name),
         ]
+
+    def _winch_status(self, name: str) -> DiagnosticStatus:
+        """:func:`winch_status`, with the command source in force (:meth:`Winch.source_in_force`)."""
+        status = winch_status(name, self.simulation)
+        winch = self.simulation.winch
+        source = winch.source_in_force(self.time)
+        values = {**status.values, "winch_command_source": source or "none",
+                  "winch_commands_other_source": str(winch.foreign_commands)}
+        message = f"{status.message}; commanded on {source}" if source else status.message
+        return DiagnosticStatus(status.level, status.name, message, status.hardware_id, values)
 
 
 __all__ = [

@@ -129,7 +129,11 @@ class RealTimeLoop:
     ``take_step()`` takes one step and returns False to stop taking the steps due now; ``running()``
     says whether to step at all (started, not failed or finished); ``before()`` (optional) runs at
     every wake-up, stepping or not (the node takes its inputs there); ``after()`` runs after each
-    batch. All run with ``lock`` held, the lock the owner's other callbacks hold too. The thread wakes
+    batch. All run with ``lock`` held, the lock the owner's other callbacks hold too.
+
+    The thread cannot die of an exception: one raised by any of them goes to ``failed(exc)`` (with
+    the lock held; by default it is re-raised, ending the thread), and the thread carries on, so a
+    ``running()`` that turns False on the failure holds the simulator until its owner resets it. The thread wakes
     at the next step's time (or when :meth:`wake` is called), never on a fixed poll, so a node's
     executor is woken only by what arrives (at 50 Hz its wake-ups alone would cost several per cent
     of a core).
@@ -137,9 +141,10 @@ class RealTimeLoop:
 
     def __init__(self, pacer: Callable[[], RealTimePacer], lock: threading.RLock, running: Callable[[], bool],
                  take_step: Callable[[], bool], after: Callable[[], object], alive: Callable[[], bool],
-                 before: Callable[[], object] | None = None) -> None:
+                 before: Callable[[], object] | None = None,
+                 failed: Callable[[Exception], object] | None = None) -> None:
         self._pacer, self._lock, self._running, self._take_step = pacer, lock, running, take_step
-        self._after, self._alive, self._before = after, alive, before
+        self._after, self._alive, self._before, self._failed = after, alive, before, failed
         self._halt = threading.Event()
         # the wake-up signal, a plain lock used as a binary semaphore: held = not signalled. Waiting on it
         # with a timeout (one futex wait) costs less CPU per wake-up than threading.Event.wait, whose
@@ -147,11 +152,17 @@ class RealTimeLoop:
         # and the thread waits once a step)
         self._signal = threading.Lock()
         self._signal.acquire()
-        self._thread = threading.Thread(target=self._run, name="real-time steps", daemon=True)
+        self._thread = self._new_thread()
+
+    def _new_thread(self) -> threading.Thread:
+        return threading.Thread(target=self._run, name="real-time steps", daemon=True)
 
     def start(self) -> None:
-        """Start the thread (once); it steps whenever ``running()``."""
+        """Start the thread (again, if it has ended); it steps whenever ``running()``."""
         if not self._thread.is_alive():
+            if self._thread.ident is not None:  # ended: a thread runs once
+                self._thread = self._new_thread()
+            self._halt.clear()
             self._thread.start()
         self.wake()
 
@@ -171,19 +182,29 @@ class RealTimeLoop:
 
     def _run(self) -> None:
         while not self._halt.is_set() and self._alive():
-            pause = 0.5
             with self._lock:
-                if self._before is not None:
-                    self._before()
-                if self._running():
-                    pacer = self._pacer()
-                    for _ in range(pacer.due()):
-                        started = time.monotonic()
-                        if not self._take_step():
-                            break
-                        finished = time.monotonic()
-                        pacer.record(finished - started, finished, started)
-                    self._after()
-                    pause = (pacer.t0 or 0.0) + (pacer.steps + 1) * pacer.dt - time.monotonic()
+                try:
+                    pause = self._wake_up()
+                except Exception as exc:  # any fault: the owner's failure (class docstring), not a dead thread
+                    if self._failed is None:
+                        raise
+                    self._failed(exc)
+                    pause = 0.5
             # returns at the timeout (the lock stays held: not signalled) or at a wake-up (taking the lock back)
             self._signal.acquire(timeout=min(max(pause, 0.0), 0.5))
+
+    def _wake_up(self) -> float:
+        """One wake-up (lock held): the inputs, the steps due, the after-batch call; the time (s) to the next step."""
+        if self._before is not None:
+            self._before()
+        if not self._running():
+            return 0.5
+        pacer = self._pacer()
+        for _ in range(pacer.due()):
+            started = time.monotonic()
+            if not self._take_step():
+                break
+            finished = time.monotonic()
+            pacer.record(finished - started, finished, started)
+        self._after()
+        return (pacer.t0 or 0.0) + (pacer.steps + 1) * pacer.dt - time.monotonic()
