@@ -17,9 +17,14 @@ CDR bytes (:mod:`tether_sim_ros.cdr`): the executor, whose every wake-up costs a
 of Python, serves only the parameters, ``~/reset`` and the wait for subscribers. In fast mode the
 executor runs the ``/wind`` callback, which takes the steps that sample completes.
 
-Service ``~/reset`` (std_srvs/Trigger) returns to trim at time 0 (physics parameters changed at run
-time take effect there). Bad /wind messages are refused (the last good wind is kept); nothing
-non-finite is ever published; a failure is reported (log and /diagnostics ERROR) until ``~/reset``.
+Service ``~/reset`` (std_srvs/Trigger) returns to trim at time 0. A parameter set at run time takes
+effect at once or at the next ``~/reset``, as its descriptor says (the parameter table's, see
+:mod:`tether_sim_ros.parameters` and docs/aerostat_node_parameters.md), or is refused with the reason;
+``gust.*`` and ``turbulence.*`` are not this node's (its wind is ``/wind``: gust_node's). Bad /wind
+messages are refused (the last good wind is kept); nothing non-finite is ever published. A failure
+(the solver's, or any exception while stepping, taking the inputs or publishing, in either mode) holds
+the last good state and is reported (log and /diagnostics ERROR with the reason) until ``~/reset``,
+which resumes stepping.
 
 The winch at the anchor (:mod:`tether_sim.winch`) takes reel-speed commands (m/s, + pays out) from
 ``/winch/command`` (std_msgs/Float64) and, in ros2_control's topic-based convention, from the
@@ -28,27 +33,29 @@ They are taken like ``/wind``: by the stepping thread before each step in real t
 between steps in fast mode, so a command is applied at the next step boundary, stamped with the
 simulation time of that boundary (its ``command_timeout`` runs in simulation time). A command beyond
 ``winch.max_speed`` is clipped, a non-finite one refused (the last valid one kept), each with a
-throttled warning. The winch's state goes out as sensor_msgs/JointState on ``/winch/state`` and
-``winch_joint_state_topic`` at the output rate, and as the status "aerostat_node: winch" on /diagnostics.
+throttled warning. One source holds the winch at a time (:mod:`tether_sim.winch`, "Command sources"):
+the first to give a valid command, until it has given none for ``winch.command_timeout``; the other's
+commands are refused meanwhile, with a throttled warning naming the source in force, which
+/diagnostics shows (``winch_command_source``). The winch's state goes out as sensor_msgs/JointState on
+``/winch/state`` and ``winch_joint_state_topic`` at the output rate, and as the status "aerostat_node:
+winch" on /diagnostics.
 """
 
 from __future__ import annotations
 
-import math
 import sys
 import threading
 import time
-from collections.abc import Iterator, Sequence
+import traceback
+from collections.abc import Callable, Sequence
 from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseStamped, TwistStamped, Vector3Stamped, WrenchStamped
 from nav_msgs.msg import Odometry, Path
-from rclpy.callback_groups import CallbackGroup
 from rclpy.event_handler import PublisherEventCallbacks
-from rclpy.exceptions import InvalidHandle, InvalidTopicNameException
+from rclpy.exceptions import InvalidTopicNameException
 from rclpy.node import Node
-from rclpy.serialization import deserialize_message
 from rclpy.subscription import Subscription
 from rclpy.task import Future
 from rosgraph_msgs.msg import Clock
@@ -58,7 +65,6 @@ from std_srvs.srv import Trigger
 
 from tether_sim.messages import (
     ERROR,
-    PUBLISHER_DEPTH,
     BadWindError,
     DiagnosticStatus,
     check_telemetry,
@@ -72,8 +78,10 @@ from tether_sim.params import ParameterError
 from tether_sim.simulation import StreamedSimulation
 from tether_sim.system import TrimError
 from tether_sim.telemetry import Telemetry
-from tether_sim_ros.cdr import TelemetryEncoder, decode_float64, decode_vector3_stamped
+from tether_sim.winch import CommandSourceError, joint_command_speed
+from tether_sim_ros.cdr import TelemetryEncoder
 from tether_sim_ros.conversions import fill
+from tether_sim_ros.inputs import TakenByTheStepThread, available, float64_value, vector3_stamped_fields, wind_fields
 from tether_sim_ros.matching import MatchedEndpoints
 from tether_sim_ros.parameters import NodeParameter, ParameterSet, StartupParameterError
 from tether_sim_ros.qos import OUTPUT_QOS
@@ -81,6 +89,9 @@ from tether_sim_ros.runner import StartupError, run_node
 from tether_sim_ros.timing import RealTimeLoop, RealTimePacer
 
 NAME = "aerostat_node"
+
+PHYSICS = ("tether", "sim", "ground", "environment", "atmosphere", "wind", "hull", "aero", "winch")
+"""The sections of the parameter table this node uses (gust and turbulence shape the wind gust_node publishes)."""
 
 PARAMETERS = (
     NodeParameter("mode", "realtime", "'realtime': paced to the wall clock; 'fast': as fast as the wind comes, "
@@ -95,7 +106,7 @@ PARAMETERS = (
     NodeParameter("duration", 0.0, "stop (exit 0) after this much simulated time; 0: run until stopped", "s",
                   lo=0.0, hi=1.0e7),
     NodeParameter("wait_for_subscribers", 0, "before step 0, wait until every output topic has at least this many "
-                  "subscribers (a recorder that must see everything)", kind=int, lo=0, hi=100),
+                  "subscribers (a recorder that must see everything)", kind=int, lo=0, hi=100, at_once=False),
     NodeParameter("max_catchup_steps", 3, "realtime: steps taken at once to catch up before the schedule slips",
                   kind=int, lo=1, hi=100),
     NodeParameter("winch_joint_command_topic", "/winch/joint_commands", "sensor_msgs/JointState reel-speed "
@@ -104,8 +115,6 @@ PARAMETERS = (
     NodeParameter("winch_joint_state_topic", "/winch/joint_states", "sensor_msgs/JointState of the winch joint "
                   "(as /winch/state), ros2_control topic-based convention", kind=str, read_only=True),
 )
-WINCH_JOINT = "winch"
-"""The joint name of the winch in sensor_msgs/JointState (commands and states)."""
 WARN_EVERY_S = 3.0
 """At most one log line per this many seconds (wall time) for each kind of bad winch command."""
 
@@ -120,48 +129,8 @@ _OUTPUTS = {
     "tether/tension": Float64MultiArray,
 }
 _MAIN = [name for name in _OUTPUTS if name != "tether/shape"]
-_RESTART_KEYS = ("tether.", "sim.", "environment.", "atmosphere.", "wind.", "hull.", "aero.")
 REMIND_AFTER_S = 3.0
 """Fast mode: with no /wind for this long (wall time), the clock is announced again (same stamp)."""
-
-
-class TakenByTheStepThread(CallbackGroup):
-    """A callback group the executor never runs: its entities stay out of the executor's wait set.
-
-    Real time: ``/wind`` comes at the step rate (50 Hz at ``sim.dt`` 0.02), and every wake-up of
-    rclpy's executor costs about a millisecond of Python (rebuilding its wait set), so the
-    real-time thread takes the samples itself, non-blocking, just before each step
-    (:meth:`AerostatNode._drain_inputs`, the winch commands too). The subscriptions are ordinary ones
-    on the graph.
-    """
-
-    def can_execute(self, entity: object) -> bool:
-        del entity
-        return False
-
-    def beginning_execution(self, entity: object) -> bool:
-        del entity
-        return False
-
-    def ending_execution(self, entity: object) -> None:
-        del entity
-
-
-def _available(subscription: Subscription) -> Iterator[Any]:
-    """The messages that have arrived on ``subscription``, taken without blocking (raw bytes for a raw one).
-
-    Bounded: a flood of messages cannot hold the step up for longer than the history the DDS keeps
-    (``PUBLISHER_DEPTH``). Stops quietly when the subscription has been destroyed (the node is shutting down).
-    """
-    for _ in range(PUBLISHER_DEPTH):
-        try:
-            with subscription.handle:
-                taken = subscription.handle.take_message(subscription.msg_type, subscription.raw)
-        except InvalidHandle:
-            return
-        if taken is None:
-            return
-        yield taken[0]
 
 
 class AerostatNode(Node):
@@ -169,10 +138,10 @@ class AerostatNode(Node):
 
     def __init__(self) -> None:
         super().__init__(NAME)
-        self.settings = ParameterSet(self, PARAMETERS, physics=None, on_change=self._on_parameters)
+        self.settings = ParameterSet(self, PARAMETERS, physics=PHYSICS, on_change=self._on_parameters)
         self.fast = self.settings["mode"] == "fast"
         self.done = Future()
-        self._physics_changed = False
+        self._phase = "starting"  # what the node is doing, for the reason of an unexpected exception
         # No QoS-event handlers on the publishers: each would be one more entity the executor polls at
         # every wake-up (50 a second at sim.dt 0.02); the outputs' QoS is fixed and documented instead.
         quiet = PublisherEventCallbacks(use_default_callbacks=False)
@@ -181,18 +150,19 @@ class AerostatNode(Node):
         self._diagnostics = self.create_publisher(DiagnosticArray, "diagnostics", OUTPUT_QOS, event_callbacks=quiet)
         self._clock_publisher = (self.create_publisher(Clock, "clock", OUTPUT_QOS, event_callbacks=quiet)
                                  if self.fast else None)
-        # fast mode: each /wind message may complete a step, so the executor runs the callback (the
-        # lockstep protocol); real time: the stepping thread takes them (see TakenByTheStepThread)
-        self._wind: Subscription = self.create_subscription(
-            Vector3Stamped, "wind", self._on_wind, OUTPUT_QOS,
-            callback_group=None if self.fast else TakenByTheStepThread(), raw=not self.fast)
-        # the winch's commands: taken as /wind is (the stepping thread in real time, the executor in fast mode)
+        # fast mode: each /wind message may complete a step, so the executor runs the callbacks (the lockstep
+        # protocol); real time: the stepping thread takes the inputs (tether_sim_ros.inputs), raw /wind included
         group = None if self.fast else TakenByTheStepThread()
+        self._wind: Subscription = self.create_subscription(
+            Vector3Stamped, "wind", self._guarded("taking /wind", self._on_wind), OUTPUT_QOS, callback_group=group,
+            raw=not self.fast)
         self._winch_command: Subscription = self.create_subscription(
-            Float64, "winch/command", self._on_winch_command, OUTPUT_QOS, callback_group=group, raw=True)
+            Float64, "winch/command", self._guarded("taking /winch/command", self._on_winch_command), OUTPUT_QOS,
+            callback_group=group, raw=True)
+        topic = self.settings["winch_joint_command_topic"]
         try:
             self._joint_command: Subscription = self.create_subscription(
-                JointState, self.settings["winch_joint_command_topic"], self._on_joint_command, OUTPUT_QOS,
+                JointState, topic, self._guarded(f"taking {topic}", self._on_joint_command), OUTPUT_QOS,
                 callback_group=group)
             self._joint_state = self.create_publisher(JointState, self.settings["winch_joint_state_topic"],
                                                       OUTPUT_QOS, event_callbacks=quiet)
@@ -205,7 +175,7 @@ class AerostatNode(Node):
         # fast mode; real time: until the start. Created before the trim: a timer's first call comes one period
         # (sim.dt) after its creation, which the trim outlasts, so the first tick (and with it step 0 and the first
         # pose) comes at the executor's first spin instead of a period after the trim
-        self._tick = self.create_timer(self.settings.params.sim.dt, self._on_tick)
+        self._tick = self.create_timer(self.settings.params.sim.dt, self._guarded("waiting to step", self._on_tick))
         # the trim after the endpoints exist: DDS discovers them (its own threads) while the trim is computed, so
         # a subscriber already up has matched by the time the first pose goes out (no callback runs before
         # __init__ returns and the executor spins)
@@ -214,19 +184,21 @@ class AerostatNode(Node):
         self.create_service(Trigger, "~/reset", self._on_reset)
         self._started = False
         self._reported_failure = ""
-        self._announced, self._announced_at = 0.0, math.inf
+        self._announced, self._announced_at = 0.0, float("inf")
         self._load_error = False
         self._lock = threading.RLock()  # the core, between the executor's callbacks and the real-time thread
         self._realtime = RealTimeLoop(lambda: self.pacer, self._lock, lambda: self._started and not self._stopped(),
                                       self._take_step, self._report_failure, self.context.ok,
-                                      before=self._drain_inputs)
+                                      before=self._drain_inputs, failed=lambda exc: self._fail(self._phase, exc))
+        self._log_trim()
+
+    def _log_trim(self) -> None:
         trim = self.core.simulation.trim
         self.get_logger().info(
             f"{self.settings['mode']} mode, step {self.dt:g} s, trimmed at x = {self.core.x_hull:.1f} m, "
             f"z = {trim.hull_state[1]:.1f} m, top tension {trim.tension_top:.0f} N; "
             f"a gust at the anchor reaches the hull {self.core.x_hull / self.core.convection_speed:.1f} s later"
         )
-
 
     def _build(self, params: Any) -> None:
         try:
@@ -250,10 +222,29 @@ class AerostatNode(Node):
         with self._lock:
             self._set_rates()
             self.pacer.max_catchup = self.settings["max_catchup_steps"]
-        restart = [name for name in changes if name.startswith(_RESTART_KEYS) and name != "tether.breaking_load"]
-        if restart:
-            self._physics_changed = True
-            self.get_logger().info(f"{', '.join(restart)} changed: takes effect at the next ~/reset")
+        for name, value in changes.items():
+            self.get_logger().info(f"{name} = {value!r}: takes effect {self.settings.applies(name)}")
+
+    # -- faults --------------------------------------------------------------------------------
+    def _guarded(self, phase: str, callback: Callable[[Any], None] | Callable[[], None]) -> Callable[..., None]:
+        """``callback`` for the executor: an exception in it becomes a simulator failure (:meth:`_fail`)."""
+        def run(*args: Any) -> None:
+            try:
+                self._phase = phase
+                callback(*args)
+            except Exception as exc:  # any fault: reported and held, never a dead or silent node
+                with self._lock:
+                    self._fail(self._phase, exc)
+        return run
+
+    def _fail(self, phase: str, exc: Exception) -> None:
+        """An exception while ``phase``: a failure of the simulator, held and reported until ``~/reset``."""
+        self.get_logger().error(f"while {phase}: {''.join(traceback.format_exception(exc)).rstrip()}")
+        self.core.fail(phase, exc)
+        try:
+            self._report_failure()
+        except Exception as again:  # the report itself failed (a broken publisher): the log has it
+            self.get_logger().error(f"cannot publish the failure on /diagnostics: {again!r}")
 
     # -- the clock -----------------------------------------------------------------------------
     def _subscribers_ready(self) -> bool:
@@ -275,9 +266,9 @@ class AerostatNode(Node):
                 self.get_logger().warning(f"waiting for /wind stamped {self._announced:.3f} s ({hint})",
                                           throttle_duration_sec=5.0)
                 self._announce(self._announced)  # the one message that can differ between two runs
-            return
 
     def _take_step(self) -> bool:
+        self._phase = "stepping"
         telemetry = self.core.advance()
         return telemetry is not None and self._publish(telemetry, self.core.simulation.steps)
 
@@ -329,6 +320,7 @@ class AerostatNode(Node):
         """Publish the state of step ``steps`` (its outputs at their rates); False after a failure."""
         if self._report_failure():
             return False
+        self._phase = "publishing"
         if steps == 0:
             check_telemetry(telemetry)  # later steps were checked by the core (Simulation.advance)
         if self.fast:
@@ -339,8 +331,7 @@ class AerostatNode(Node):
                                     *(["tether/shape"] if steps % self.shape_every == 0 else [])]
                   if matched[name] or (name == "winch/state" and matched["joint_state"])]
         # CDR bytes packed directly (tether_sim_ros.cdr): the same messages without building rclpy objects
-        stamp = stamp_ns(telemetry.time_s, self.origin_ns)
-        encoded = self._encoder.encode(telemetry, stamp, wanted)
+        encoded = self._encoder.encode(telemetry, stamp_ns(telemetry.time_s, self.origin_ns), wanted)
         for name, data in encoded.items():
             if matched[name]:
                 self._outputs[name].publish(data)
@@ -375,50 +366,36 @@ class AerostatNode(Node):
         self._diagnostics.publish(fill(DiagnosticArray(), message[1]))
 
     # -- inputs --------------------------------------------------------------------------------
-    def _on_wind(self, msg: Vector3Stamped) -> None:
-        with self._lock:
-            self._take_wind(msg)
-
     def _drain_inputs(self) -> None:
         """Real time: take the /wind samples and the winch commands that have arrived (non-blocking)."""
         if self.fast:
             return
+        self._phase = "taking the inputs"
         matched = self._matched
         matched.refresh()
-        self._drain_wind()  # always: a gust node that has just matched must not wait for its turn
+        for message in available(self._wind):  # always: a gust node that has just matched must not wait its turn
+            self._on_wind(message)
         for name, command in (("winch/command", self._winch_command), ("joint_command", self._joint_command)):
             if matched.matched[name]:
-                for message in _available(command):
+                for message in available(command):
                     command.callback(message)
 
-    def _drain_wind(self) -> None:
-        """Real time: take the /wind messages that have arrived (non-blocking), as the executor would."""
-        for message in _available(self._wind):
-            # taken raw and unpacked here: rclpy's deserialization into message objects costs far more
+    def _on_wind(self, message: bytes | Vector3Stamped) -> None:
+        """A /wind sample: raw CDR bytes in real time (rclpy's message objects cost far more), fast mode a message."""
+        with self._lock:
             try:
-                fields = decode_vector3_stamped(message)
+                stamp, frame_id, x, y, z = (vector3_stamped_fields(message) if isinstance(message, Vector3Stamped)
+                                            else wind_fields(message))
             except ValueError as exc:
-                self._refuse_wind(math.nan, str(exc))
-                continue
-            if fields is None:  # not plain CDR: let rclpy decode it
-                msg = deserialize_message(message, Vector3Stamped)
-                fields = (msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec, msg.header.frame_id,
-                          msg.vector.x, msg.vector.y, msg.vector.z)
-            self._take_wind_fields(*fields)
-
-    def _take_wind(self, msg: Vector3Stamped) -> None:
-        self._take_wind_fields(msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec, msg.header.frame_id,
-                               msg.vector.x, msg.vector.y, msg.vector.z)
-
-    def _take_wind_fields(self, stamp: int, frame_id: str, x: float, y: float, z: float) -> None:
-        t = (stamp - self.origin_ns) * 1e-9
-        try:
-            wind_x, wind_z = check_wind(frame_id, x, y, z, self.settings["max_wind_speed"])
-            self.core.receive(t, wind_x, wind_z)
-        except (BadWindError, ValueError) as exc:
-            self._refuse_wind(t, str(exc))
-        if self.fast:
-            self._pump()
+                self._refuse_wind(float("nan"), str(exc))
+                return
+            t = (stamp - self.origin_ns) * 1e-9
+            try:
+                self.core.receive(t, *check_wind(frame_id, x, y, z, self.settings["max_wind_speed"]))
+            except (BadWindError, ValueError) as exc:
+                self._refuse_wind(t, str(exc))
+            if self.fast:
+                self._pump()
 
     def _refuse_wind(self, t: float, reason: str) -> None:
         self.core.refuse(t, reason)
@@ -427,40 +404,32 @@ class AerostatNode(Node):
     def _on_winch_command(self, data: bytes) -> None:
         """/winch/command (std_msgs/Float64, raw CDR): a reel-speed command in m/s, + pays out."""
         try:
-            value = decode_float64(data)
+            value = float64_value(data)
         except ValueError as exc:
             self.get_logger().warning(f"/winch/command refused: {exc}", throttle_duration_sec=WARN_EVERY_S)
             return
-        if value is None:  # not plain CDR: let rclpy decode it
-            value = deserialize_message(data, Float64).data
         self._command_winch(value, "/winch/command")
 
     def _on_joint_command(self, msg: JointState) -> None:
-        """A ros2_control topic-based command: the ``velocity`` of the joint named 'winch' (m/s, + pays out).
-
-        Other joints are ignored. The winch is speed-controlled: a message with no velocity for it
-        (a position or effort command) is refused with a throttled warning.
-        """
-        if WINCH_JOINT not in msg.name:
-            return
+        """A ros2_control topic-based command (:func:`tether_sim.winch.joint_command_speed`); other joints ignored."""
         topic = self.settings["winch_joint_command_topic"]
-        index = list(msg.name).index(WINCH_JOINT)
-        # ros2_control fills only the joint's command interfaces: one velocity per name for velocity joints
-        if len(msg.velocity) != len(msg.name):
-            self.get_logger().warning(
-                f"{topic}: refused a command for '{WINCH_JOINT}' with {len(msg.position)} position, "
-                f"{len(msg.velocity)} velocity, {len(msg.effort)} effort values for {len(msg.name)} names: "
-                "the winch is speed-controlled (expected one velocity per name, m/s, + pays out)",
-                throttle_duration_sec=WARN_EVERY_S)
+        try:
+            speed = joint_command_speed(msg.name, msg.position, msg.velocity, msg.effort)
+        except ValueError as exc:
+            self.get_logger().warning(f"{topic}: {exc}", throttle_duration_sec=WARN_EVERY_S)
             return
-        self._command_winch(float(msg.velocity[index]), topic)
+        if speed is not None:
+            self._command_winch(speed, topic)
 
     def _command_winch(self, value: float, source: str) -> None:
-        """Apply a reel-speed command (m/s) at the current step boundary (the caller holds the step's thread:
-        the stepping thread in real time, the executor in fast mode)."""
+        """Apply a reel-speed command (m/s) from ``source`` at the current step boundary (the caller holds the
+        step's thread: the stepping thread in real time, the executor in fast mode)."""
         with self._lock:
             try:
-                result = self.core.simulation.command_winch(value, self.core.time)
+                result = self.core.command_winch(value, source)
+            except CommandSourceError as exc:
+                self.get_logger().warning(str(exc), throttle_duration_sec=WARN_EVERY_S)
+                return
             except ValueError as exc:
                 self.get_logger().warning(f"{source} refused: {exc}", throttle_duration_sec=WARN_EVERY_S)
                 return
@@ -480,21 +449,27 @@ class AerostatNode(Node):
         return response
 
     def _reset(self, response: Trigger.Response) -> Trigger.Response:
+        """Back to trim at t = 0; the changes that wait for a reset (ParameterSet.pending) rebuild the simulator."""
+        pending = self.settings.pending
         try:
-            if self._physics_changed:
+            if pending:
                 self._build(self.settings.params)
-                self._physics_changed = False
+                self.settings.take_pending()
             else:
                 self.core.reset(restart_wind=self.fast)  # fast: the clock restarts at 0, the gust node with it
                 self.pacer = RealTimePacer(self.dt, self.settings["max_catchup_steps"])
         except StartupError as exc:
-            response.success, response.message = False, str(exc)
+            response.success, response.message = False, f"{exc}; still at the last good state"
             return response
         self._reported_failure = ""
         self._started = False
+        applied = ", ".join(f"{name} = {value!r}" for name, value in pending.items())
         response.success = True
-        response.message = f"back to trim at t = 0 (top tension {self.core.simulation.trim.tension_top:.0f} N)"
+        response.message = (f"back to trim at t = 0{f' with {applied}' if applied else ''} "
+                            f"(top tension {self.core.simulation.trim.tension_top:.0f} N)")
         self.get_logger().info(response.message)
+        if pending:
+            self._log_trim()
         return response
 
 

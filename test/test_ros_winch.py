@@ -161,8 +161,8 @@ def test_a_commands_move_the_winch_and_bad_ones_are_handled(loop):
     assert listener.wait_count("/winch/state", before + 20, timeout=10.0)
     assert aerostat.popen.poll() is None
     diagnostics = listener.count("/diagnostics")
-    assert listener.wait_for(lambda: any(int(s.values[-1].value) >= 1 for s in winch_status(listener, diagnostics)
-                                         if s.values[-1].key == "winch_commands_refused"), 5.0)
+    assert listener.wait_for(lambda: any(int({kv.key: kv.value for kv in s.values}["winch_commands_refused"]) >= 1
+                                         for s in winch_status(listener, diagnostics)), 5.0)
 
     commander.send(-0.5, joint=True)  # ros2_control topic-based: JointState velocity of 'winch'
     wait_at_speed(listener, -0.5, timeout=20.0)
