@@ -76,6 +76,7 @@ from tether_sim.messages import (
 )
 from tether_sim.params import ParameterError
 from tether_sim.simulation import StreamedSimulation
+from tether_sim.statics import StaticsError
 from tether_sim.system import TrimError
 from tether_sim.telemetry import Telemetry
 from tether_sim.winch import CommandSourceError, joint_command_speed
@@ -91,7 +92,9 @@ from tether_sim_ros.timing import RealTimeLoop, RealTimePacer
 NAME = "aerostat_node"
 
 PHYSICS = ("tether", "sim", "ground", "environment", "atmosphere", "wind", "hull", "aero", "winch")
-"""The sections of the parameter table this node uses (gust and turbulence shape the wind gust_node publishes)."""
+"""The sections of the parameter table this node uses."""
+ELSEWHERE = {"gust": "gust_node", "turbulence": "gust_node"}
+"""The table's other sections: they shape the wind gust_node publishes (declared, refused at run time)."""
 
 PARAMETERS = (
     NodeParameter("mode", "realtime", "'realtime': paced to the wall clock; 'fast': as fast as the wind comes, "
@@ -138,7 +141,8 @@ class AerostatNode(Node):
 
     def __init__(self) -> None:
         super().__init__(NAME)
-        self.settings = ParameterSet(self, PARAMETERS, physics=PHYSICS, on_change=self._on_parameters)
+        self.settings = ParameterSet(self, PARAMETERS, physics=PHYSICS, on_change=self._on_parameters,
+                                     elsewhere=ELSEWHERE)
         self.fast = self.settings["mode"] == "fast"
         self.done = Future()
         self._phase = "starting"  # what the node is doing, for the reason of an unexpected exception
@@ -203,7 +207,7 @@ class AerostatNode(Node):
     def _build(self, params: Any) -> None:
         try:
             self.core = StreamedSimulation(params)
-        except (TrimError, ParameterError, ValueError) as exc:
+        except (TrimError, StaticsError, ParameterError, ValueError) as exc:
             raise StartupError(f"cannot trim the aerostat: {exc}") from None
         self.dt = params.sim.dt
         self.origin_ns = 0 if self.fast else time.time_ns()
@@ -443,7 +447,13 @@ class AerostatNode(Node):
     def _on_reset(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
         del request
         with self._lock:
-            response = self._reset(response)
+            try:
+                response = self._reset(response)
+            except Exception as exc:  # a reset that cannot be made is refused, never the end of the node
+                self.get_logger().error(f"~/reset: {''.join(traceback.format_exception(exc)).rstrip()}")
+                response.success = False
+                response.message = f"reset refused ({type(exc).__name__}: {exc}); still at the last good state"
+                return response
         if not self.fast:
             self._tick.reset()  # wait for the subscribers and start again
         return response

@@ -96,3 +96,70 @@ def test_a_node_parameter_is_refused_with_the_table_message():
     assert topics.check(None) == [] and topics.check(["/a"]) == ["/a"]
     with pytest.raises(ParameterError, match=r"^topics = '/a': expected a list of strings$"):
         topics.check("/a")
+
+
+def test_when_a_change_applies_comes_from_the_table_and_types_stay(context):
+    """Which keys wait for the reset is the table's (ParameterSpec.applies, NodeParameter.at_once), for every key;
+    a change of such a key waits in ``pending``, an at-once one does not; an integer for a float key is taken
+    as that float and the parameter stays a double; another node's key is refused with the reason."""
+    from rclpy.parameter import Parameter
+
+    from aerostat_node.node import ELSEWHERE, PHYSICS
+
+    node = Node("applies_check", context=context)
+    try:
+        settings = ParameterSet(node, AEROSTAT_PARAMETERS, physics=PHYSICS, elsewhere=ELSEWHERE)
+        specs = {spec.name: spec for spec in parameter_specs()}
+        for name, spec in specs.items():
+            section = name.split(".")[0]
+            expected = spec.applies if section in PHYSICS else f"refused ({ELSEWHERE[section]}'s)"
+            assert settings.applies(name) == expected, name
+            assert node.describe_parameter(name).description.endswith(
+                f"a change applies {expected}" if expected.startswith("at ") else expected), name
+        assert [name for name, spec in specs.items() if spec.at_once] == ["tether.breaking_load"]
+        results = node.set_parameters([Parameter("tether.length", value=900), Parameter("output_rate", value=2),
+                                       Parameter("tether.breaking_load", value=50000)])
+        assert all(r.successful for r in results)
+        assert settings.pending == {"tether.length": 900.0}
+        assert node.get_parameter("tether.length").type_ is Parameter.Type.DOUBLE
+        assert settings.params.tether.length == 900.0 and settings.params.tether.breaking_load == 50000.0
+        assert settings.take_pending() == {"tether.length": 900.0} and settings.pending == {}
+        refused = node.set_parameters([Parameter("turbulence.sigma", value=2.0)])[0]
+        assert not refused.successful and refused.reason == ("turbulence.sigma: not used by applies_check; set it on "
+                                                             "gust_node")
+    finally:
+        node.destroy_node()
+
+
+def test_the_committed_applies_table_is_the_generated_one():
+    import importlib.util
+
+    from ros_harness import ROOT
+
+    spec = importlib.util.spec_from_file_location("gen_node_parameters", ROOT / "tools" / "gen_node_parameters.py")
+    tool = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(tool)
+    assert (ROOT / "docs" / "aerostat_node_parameters.md").read_text() == tool.render(), \
+        "run .venv/bin/python tools/gen_node_parameters.py"
+
+
+def test_an_integer_at_start_for_a_float_key_is_that_float_and_a_string_is_refused(context):
+    """``-p tether.length:=900`` (an integer override) declares a double 900.0; ``-p tether.length:=long`` stops
+    the start with the key and its allowed values."""
+    from rclpy.parameter import Parameter
+
+    from tether_sim_ros.parameters import StartupParameterError
+
+    node = Node("override_check", context=context, parameter_overrides=[Parameter("tether.length", value=900)])
+    try:
+        settings = ParameterSet(node, own=(), physics=("tether",))
+        assert settings.params.tether.length == 900.0
+        assert node.get_parameter("tether.length").type_ is Parameter.Type.DOUBLE
+    finally:
+        node.destroy_node()
+    node = Node("override_bad", context=context, parameter_overrides=[Parameter("tether.length", value="long")])
+    try:
+        with pytest.raises(StartupParameterError, match=r"^tether.length = 'long': expected a number in \(0, 100000\]"):
+            ParameterSet(node, own=(), physics=("tether",))
+    finally:
+        node.destroy_node()

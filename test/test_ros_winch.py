@@ -11,7 +11,8 @@ a. /winch/command 1.0 m/s: /winch/state shows the speed at 1 m/s after the drive
    publishing goes on; the ros2_control topic-based JointState command (velocity of 'winch') is
    followed, a position-only command refused;
 b. commands stop: the winch decelerates within its acceleration limit to 0, and the winch status on
-   /diagnostics says timed out, brake engaged (WARN);
+   /diagnostics says timed out, brake engaged (WARN); two sources at once: the first holds the winch, the
+   other is refused with a warning naming it, until the first falls silent;
 d. closed loop with winch_controller: a +800 N step of the set point from the trim tension settles
    within 5 % inside 60 s of simulated time, the winch inside its limits;
 c. the controller killed (SIGKILL): the aerostat node keeps publishing and its winch brakes after
@@ -190,6 +191,39 @@ def test_b_without_commands_the_winch_decelerates_and_brakes(loop):
         return False
 
     assert listener.wait_for(braked, 10.0), [s.message for s in winch_status(listener, diagnostics)]
+
+
+def test_b_two_command_sources_the_first_holds_until_silent(loop):
+    """+0.3 on /winch/command, then -0.3 on the joint command topic at once: the winch keeps following the first
+    source (0.3 m/s), refuses the other with a warning that names the source in force, and /diagnostics says
+    which source that is; once /winch/command falls silent for winch.command_timeout, the joint command takes
+    over (-0.3 m/s). The rule: tether_sim.winch, "Command sources"."""
+    listener, commander, aerostat = loop.listener, loop.commander, loop.aerostat
+    commander.send(0.3)
+    wait_at_speed(listener, 0.3, timeout=20.0)
+    diagnostics = listener.count("/diagnostics")
+    start = listener.count("/winch/state")
+
+    def refused() -> bool:  # both at once: the joint command as fast as this loop polls
+        commander.joint_publisher.publish(JointState(name=["winch"], velocity=[-0.3]))
+        return "winch command from /winch/joint_commands refused: the winch follows /winch/command" in aerostat.text()
+
+    assert wait_until(refused, 10.0, interval=0.05), aerostat.text()[-2000:]
+    assert listener.wait_count("/winch/state", start + 20, timeout=10.0)
+    assert all(abs(m.velocity[0] - 0.3) <= SPEED_TOL for m in states(listener, start))  # never followed -0.3
+
+    def in_force(source: str) -> bool:
+        for status in winch_status(listener, diagnostics):
+            values = {kv.key: kv.value for kv in status.values}
+            if values["winch_command_source"] == source and int(values["winch_commands_other_source"]) >= 1:
+                return True
+        return False
+
+    assert listener.wait_for(lambda: in_force("/winch/command"), 10.0)
+    commander.send(-0.3, joint=True)  # /winch/command falls silent; the joint commands go on
+    wait_at_speed(listener, -0.3, timeout=20.0)
+    assert listener.wait_for(lambda: in_force("/winch/joint_commands"), 10.0)
+    commander.send(None)
 
 
 def _controller_command() -> list[str]:

@@ -26,7 +26,7 @@ the allowed text; ROS ranges are closed, so an open end is enforced by the check
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -41,12 +41,13 @@ from tether_sim.params import (
     check_value,
     flatten,
     load_params,
+    parameter_spec,
     parameter_specs,
     range_text,
     with_overrides,
 )
 
-__all__ = ["NodeParameter", "ParameterSet", "StartupParameterError"]
+__all__ = ["NodeParameter", "ParameterSet", "StartupParameterError", "applies_table"]
 
 
 class StartupParameterError(Exception):
@@ -94,14 +95,11 @@ class NodeParameter:
         return check_value(self.name, value, self.kind, self.lo, self.hi, self.lo_open, self.hi_open, self.choices)
 
 
-_TYPES = {float: Parameter.Type.DOUBLE, int: Parameter.Type.INTEGER}
-
-
 def _descriptor(description: str, unit: str, allowed: str, kind: type, lo: Any, hi: Any, read_only: bool,
                 applies: str) -> Any:
     text = f"{description} [{unit}]" if unit not in ("", "-") else description
     descriptor = ParameterDescriptor(
-        description=f"{text}; a change applies {applies}" if applies != "read-only" else f"{text}; read-only",
+        description=f"{text}; a change applies {applies}" if applies.startswith("at ") else f"{text}; {applies}",
         additional_constraints=allowed,
         read_only=read_only,
     )
@@ -118,7 +116,9 @@ class ParameterSet:
     ``physics``: dotted keys or whole sections of the parameter tree the node uses (e.g.
     ``["wind", "gust", "turbulence", "sim.dt"]``; None: all). ``own``: the node's own parameters.
     ``on_change(changes)`` receives ``{name: value}`` after a run-time change was accepted;
-    :attr:`params` and :attr:`values` are already updated then.
+    :attr:`params` and :attr:`values` are already updated then. ``elsewhere``: sections of the table
+    that another node uses (section: that node's name), declared so that the shared parameter file
+    applies, and refused at run time with the reason.
     """
 
     def __init__(
@@ -127,6 +127,7 @@ class ParameterSet:
         own: Sequence[NodeParameter],
         physics: Iterable[str] | None = None,
         on_change: Callable[[dict[str, Any]], None] | None = None,
+        elsewhere: Mapping[str, str] | None = None,
     ) -> None:
         self._node = node
         self._own = {p.name: p for p in own}
@@ -138,6 +139,10 @@ class ParameterSet:
             for s in specs
             if selection is None or s.name in selection or s.name.split(".")[0] in selection
         }
+        # sections another node uses: declared (the shared parameter file gives every key to every node), never
+        # used here, and refused at run time with the name of the node to set them on
+        self._elsewhere = {s.name: owner for s in specs if s.name not in self._physics
+                           for owner in [(elsewhere or {}).get(s.name.split(".")[0])] if owner}
         try:
             base = load_params()
         except ParameterError as exc:
@@ -150,13 +155,19 @@ class ParameterSet:
             self._kinds[name], self._applies[name] = spec.kind, spec.applies
             descriptor = _descriptor(spec.doc, spec.unit, spec.allowed, spec.kind, spec.lo, spec.hi, False,
                                      spec.applies)
-            values[name] = self._declare(name, defaults[name], descriptor, spec.allowed, spec.kind)
+            values[name] = self._declare(name, defaults[name], descriptor, spec.allowed, spec.check)
+        for name, owner in self._elsewhere.items():
+            spec = parameter_spec(name)
+            self._kinds[name], self._applies[name] = spec.kind, f"refused ({owner}'s)"
+            descriptor = _descriptor(f"{owner}'s parameter, not used by this node: {spec.doc}", spec.unit, spec.allowed,
+                                     spec.kind, spec.lo, spec.hi, False, self._applies[name])
+            self._declare(name, defaults[name], descriptor, spec.allowed, spec.check)
         own_values: dict[str, Any] = {}
         for name, p in self._own.items():
             self._kinds[name], self._applies[name] = p.kind, p.applies
             descriptor = _descriptor(p.description, p.unit, p.allowed(), p.kind, p.lo, p.hi, p.read_only, p.applies)
             default = Parameter.Type.STRING_ARRAY if p.kind is list and not p.default else p.default
-            raw = self._declare(name, default, descriptor, p.allowed(), p.kind)
+            raw = self._declare(name, default, descriptor, p.allowed(), p.check)
             try:
                 own_values[name] = p.check(raw)
             except ParameterError as exc:
@@ -172,33 +183,37 @@ class ParameterSet:
         node.add_on_set_parameters_callback(self._validate)
         node.add_post_set_parameters_callback(self._apply)
 
-    def _declare(self, name: str, default: Any, descriptor: Any, allowed: str, kind: type) -> Any:
+    def _declare(self, name: str, default: Any, descriptor: Any, allowed: str, check: Callable[[Any], Any]) -> Any:
         """Declare ``name`` with its type fixed by ``default``; an integer override of a float key is taken as that
-        float (and an integral float for an integer key as that integer), any other type is refused."""
+        float (and an integral float for an integer key as that integer), any other type is refused (``check``:
+        the key's check, which converts and names the allowed values)."""
         node = self._node
         try:
             return node.declare_parameter(name, default, descriptor).value
         except InvalidParameterTypeException:
-            if kind not in _TYPES:
-                raise StartupParameterError(f"{name}: wrong type; expected {allowed}") from None
+            pass
         except InvalidParameterValueException as exc:
             raise StartupParameterError(f"{name}: {exc}; expected {allowed}") from None
-        # the override has the other numeric type (or none): declare it as given, check it, then fix the type
+        # the override has another type: declare it as given, check (and convert) it, then fix the type
         loose = ParameterDescriptor()
         loose.dynamic_typing = True
         given = node.declare_parameter(name, default, loose).value
         try:
-            value = check_value(name, given, kind)
+            value = check(given)
         except ParameterError as exc:
-            raise StartupParameterError(f"{exc} (the type of {name} is fixed: {allowed})") from None
-        node.set_descriptor(name, descriptor, Parameter(name, _TYPES[kind], value).get_parameter_value())
+            raise StartupParameterError(str(exc)) from None
+        kind = Parameter.Type.from_parameter_value(value)  # the declared type, which the check converts to
+        if kind.value != descriptor.type:
+            raise StartupParameterError(f"{name} = {given!r}: expected {allowed}")
+        node.set_descriptor(name, descriptor, Parameter(name, kind, value).get_parameter_value())
         return value
 
     def __getitem__(self, name: str) -> Any:
         return self.values[name]
 
     def applies(self, name: str) -> str:
-        """When a change of ``name`` takes effect: ``'at once'``, ``'at ~/reset'`` or ``'read-only'``."""
+        """When a change of ``name`` takes effect: ``'at once'``, ``'at ~/reset'``, ``'read-only'`` or
+        ``"refused (<node>'s)"`` (a key of ``elsewhere``)."""
         return self._applies[name]
 
     def take_pending(self) -> dict[str, Any]:
@@ -225,6 +240,9 @@ class ParameterSet:
         physics: dict[str, Any] = {}
         own: dict[str, Any] = {}
         for parameter in parameters:
+            owner = self._elsewhere.get(parameter.name)
+            if owner is not None:
+                raise ParameterError(f"{parameter.name}: not used by {self._node.get_name()}; set it on {owner}")
             if parameter.name in self._physics:
                 physics[parameter.name] = parameter.value
             elif parameter.name in self._own:
@@ -252,3 +270,19 @@ class ParameterSet:
 def _flat(params: Params) -> dict[str, Any]:
     return flatten({name: getattr(params, name) for name in params.__dataclass_fields__})
 
+
+def applies_table(own: Sequence[NodeParameter], physics: Iterable[str] | None = None,
+                  elsewhere: Mapping[str, str] | None = None) -> str:
+    """The Markdown table of a node's parameters and when a change at run time takes effect (the rule
+    :class:`ParameterSet` applies: the same ``own``, ``physics`` and ``elsewhere``)."""
+    selection = None if physics is None else list(physics)
+    rows = [(p.name, p.applies, p.unit, p.allowed()) for p in own]
+    for spec in parameter_specs():
+        section = spec.name.split(".")[0]
+        if selection is None or spec.name in selection or section in selection:
+            rows.append((spec.name, spec.applies, spec.unit, spec.allowed))
+        elif elsewhere and section in elsewhere:
+            rows.append((spec.name, f"refused ({elsewhere[section]}'s)", spec.unit, spec.allowed))
+    lines = ["| parameter | a change at run time applies | unit | allowed |", "|---|---|---|---|"]
+    lines += [f"| `{name}` | {applies} | {unit} | {allowed} |" for name, applies, unit, allowed in rows]
+    return "\n".join(lines) + "\n"
