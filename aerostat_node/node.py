@@ -142,7 +142,7 @@ class AerostatNode(Node):
     def __init__(self) -> None:
         super().__init__(NAME)
         self.settings = ParameterSet(self, PARAMETERS, physics=PHYSICS, on_change=self._on_parameters,
-                                     elsewhere=ELSEWHERE)
+                                     elsewhere=ELSEWHERE, reset=True)
         self.fast = self.settings["mode"] == "fast"
         self.done = Future()
         self._phase = "starting"  # what the node is doing, for the reason of an unexpected exception

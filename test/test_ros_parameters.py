@@ -108,7 +108,7 @@ def test_when_a_change_applies_comes_from_the_table_and_types_stay(context):
 
     node = Node("applies_check", context=context)
     try:
-        settings = ParameterSet(node, AEROSTAT_PARAMETERS, physics=PHYSICS, elsewhere=ELSEWHERE)
+        settings = ParameterSet(node, AEROSTAT_PARAMETERS, physics=PHYSICS, elsewhere=ELSEWHERE, reset=True)
         specs = {spec.name: spec for spec in parameter_specs()}
         for name, spec in specs.items():
             section = name.split(".")[0]

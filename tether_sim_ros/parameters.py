@@ -17,10 +17,11 @@ the allowed text; ROS ranges are closed, so an open end is enforced by the check
 * Types are fixed at declaration (a float stays a float): an integer given for a float key
   (``-p tether.length:=900`` at start, ``1`` at run time) is taken as that float, an integral float
   for an integer key as that integer; any other type is refused with the reason.
-* When a change applies (:meth:`ParameterSet.applies`) comes from the table: a physics key's
-  :attr:`tether_sim.params.ParameterSpec.applies`, a node parameter's ``at_once``; ``read-only``
-  keys are refused at run time. The changes that apply at the simulator's reset wait in
-  :attr:`ParameterSet.pending` until the node takes them (:meth:`ParameterSet.take_pending`).
+* In a node that rebuilds at its ``~/reset`` (``reset=True``: aerostat_node), when a change applies
+  (:meth:`ParameterSet.applies`, stated in each descriptor) comes from the table: a physics key's
+  :attr:`tether_sim.params.ParameterSpec.applies`, a node parameter's ``at_once``; the changes that
+  apply at the reset wait in :attr:`ParameterSet.pending` until the node takes them
+  (:meth:`ParameterSet.take_pending`). ``read-only`` keys are refused at run time in every node.
 """
 
 from __future__ import annotations
@@ -96,10 +97,12 @@ class NodeParameter:
 
 
 def _descriptor(description: str, unit: str, allowed: str, kind: type, lo: Any, hi: Any, read_only: bool,
-                applies: str) -> Any:
+                applies: str | None) -> Any:
     text = f"{description} [{unit}]" if unit not in ("", "-") else description
+    if applies is not None:
+        text += f"; a change applies {applies}" if applies.startswith("at ") else f"; {applies}"
     descriptor = ParameterDescriptor(
-        description=f"{text}; a change applies {applies}" if applies.startswith("at ") else f"{text}; {applies}",
+        description=text,
         additional_constraints=allowed,
         read_only=read_only,
     )
@@ -118,7 +121,9 @@ class ParameterSet:
     ``on_change(changes)`` receives ``{name: value}`` after a run-time change was accepted;
     :attr:`params` and :attr:`values` are already updated then. ``elsewhere``: sections of the table
     that another node uses (section: that node's name), declared so that the shared parameter file
-    applies, and refused at run time with the reason.
+    applies, and refused at run time with the reason. ``reset``: the node rebuilds from the parameters at
+    its ``~/reset`` (aerostat_node), so a key applies when the table says (:meth:`applies`, :attr:`pending`,
+    and the descriptors say it); otherwise the node applies every accepted change in ``on_change``.
     """
 
     def __init__(
@@ -128,6 +133,7 @@ class ParameterSet:
         physics: Iterable[str] | None = None,
         on_change: Callable[[dict[str, Any]], None] | None = None,
         elsewhere: Mapping[str, str] | None = None,
+        reset: bool = False,
     ) -> None:
         self._node = node
         self._own = {p.name: p for p in own}
@@ -152,9 +158,9 @@ class ParameterSet:
         self._kinds: dict[str, type] = {}
         self._applies: dict[str, str] = {}
         for name, spec in self._physics.items():
-            self._kinds[name], self._applies[name] = spec.kind, spec.applies
+            self._kinds[name], self._applies[name] = spec.kind, spec.applies if reset else "at once"
             descriptor = _descriptor(spec.doc, spec.unit, spec.allowed, spec.kind, spec.lo, spec.hi, False,
-                                     spec.applies)
+                                     spec.applies if reset else None)
             values[name] = self._declare(name, defaults[name], descriptor, spec.allowed, spec.check)
         for name, owner in self._elsewhere.items():
             spec = parameter_spec(name)
@@ -164,8 +170,9 @@ class ParameterSet:
             self._declare(name, defaults[name], descriptor, spec.allowed, spec.check)
         own_values: dict[str, Any] = {}
         for name, p in self._own.items():
-            self._kinds[name], self._applies[name] = p.kind, p.applies
-            descriptor = _descriptor(p.description, p.unit, p.allowed(), p.kind, p.lo, p.hi, p.read_only, p.applies)
+            self._kinds[name], self._applies[name] = p.kind, p.applies if reset or p.read_only else "at once"
+            descriptor = _descriptor(p.description, p.unit, p.allowed(), p.kind, p.lo, p.hi, p.read_only,
+                                     p.applies if reset else None)
             default = Parameter.Type.STRING_ARRAY if p.kind is list and not p.default else p.default
             raw = self._declare(name, default, descriptor, p.allowed(), p.check)
             try:
@@ -273,8 +280,9 @@ def _flat(params: Params) -> dict[str, Any]:
 
 def applies_table(own: Sequence[NodeParameter], physics: Iterable[str] | None = None,
                   elsewhere: Mapping[str, str] | None = None) -> str:
-    """The Markdown table of a node's parameters and when a change at run time takes effect (the rule
-    :class:`ParameterSet` applies: the same ``own``, ``physics`` and ``elsewhere``)."""
+    """The Markdown table of a node's parameters and when a change at run time takes effect, for a node that
+    rebuilds at its reset (the rule :class:`ParameterSet` applies with ``reset=True`` and the same ``own``,
+    ``physics`` and ``elsewhere``)."""
     selection = None if physics is None else list(physics)
     rows = [(p.name, p.applies, p.unit, p.allowed()) for p in own]
     for spec in parameter_specs():
