@@ -84,7 +84,7 @@ from tether_sim_ros.cdr import TelemetryEncoder
 from tether_sim_ros.conversions import fill
 from tether_sim_ros.inputs import TakenByTheStepThread, available, float64_value, vector3_stamped_fields, wind_fields
 from tether_sim_ros.matching import MatchedEndpoints
-from tether_sim_ros.parameters import NodeParameter, ParameterSet, StartupParameterError
+from tether_sim_ros.parameters import NodeParameter, ParameterSet, StartupParameterError, applies_table
 from tether_sim_ros.qos import OUTPUT_QOS
 from tether_sim_ros.runner import StartupError, run_node
 from tether_sim_ros.timing import RealTimeLoop, RealTimePacer
@@ -483,9 +483,17 @@ class AerostatNode(Node):
         return response
 
 
+def usage() -> str:
+    """``aerostat_node --help``: what it is, how to set a parameter, and every parameter with when it applies."""
+    summary = (__doc__ or "").split("\n\n")[0]
+    return (f"usage: {NAME} [--ros-args -p KEY:=VALUE ... | --params-file FILE]\n\n{summary}\n\n"
+            "Parameters (a change at run time applies at once or at ~/reset, or is refused with the reason; "
+            "docs/aerostat_node_parameters.md):\n\n" + applies_table(PARAMETERS, PHYSICS, ELSEWHERE))
+
+
 def main(args: Sequence[str] | None = None) -> int:
     """Entry point of ``aerostat_node``."""
-    return run_node(AerostatNode, NAME, args)
+    return run_node(AerostatNode, NAME, args, usage=usage)
 
 
 if __name__ == "__main__":  # pragma: no cover

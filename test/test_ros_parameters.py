@@ -163,3 +163,19 @@ def test_an_integer_at_start_for_a_float_key_is_that_float_and_a_string_is_refus
             ParameterSet(node, own=(), physics=("tether",))
     finally:
         node.destroy_node()
+
+
+def test_aerostat_node_help_lists_every_parameter_with_when_it_applies_and_starts_nothing():
+    import subprocess
+
+    from ros_harness import executable
+
+    done = subprocess.run([executable("aerostat_node"), "--help"], capture_output=True, text=True, timeout=60,
+                          check=False)
+    assert done.returncode == 0, done.stderr
+    assert "trimmed at" not in done.stdout + done.stderr  # the simulator did not start
+    rows = {line.split("|")[1].strip(" `"): line.split("|")[2].strip() for line in done.stdout.splitlines()
+            if line.startswith("| `")}
+    assert rows["winch.max_speed"] == "at ~/reset" and rows["tether.breaking_load"] == "at once"
+    assert rows["mode"] == "read-only" and rows["gust.speed"] == "refused (gust_node's)"
+    assert set(rows) == {p.name for p in AEROSTAT_PARAMETERS} | {s.name for s in parameter_specs()}

@@ -22,7 +22,7 @@ from rclpy.task import Future
 
 from .parameters import StartupParameterError
 
-__all__ = ["StartupError", "run_node"]
+__all__ = ["StartupError", "run_node", "wants_help"]
 
 
 class StartupError(Exception):
@@ -43,19 +43,30 @@ def _spin_until_done(executor: SingleThreadedExecutor, done: Future) -> None:
         executor.spin_once()
 
 
+def wants_help(args: Sequence[str]) -> bool:
+    """True when ``-h`` or ``--help`` comes before ``--ros-args`` in ``args`` (the command line without argv[0])."""
+    before = list(args)[: list(args).index("--ros-args")] if "--ros-args" in args else list(args)
+    return "-h" in before or "--help" in before
+
+
 def run_node(
     factory: Callable[[], Node],
     name: str,
     args: Sequence[str] | None = None,
     own_signals: bool = False,
+    usage: Callable[[], str] | None = None,
 ) -> int:
     """Create the node from ``factory`` and spin it until it is done or stopped; returns the exit status.
 
     A node with a ``done`` future (``rclpy.task.Future``) is spun until that completes. With
     ``own_signals`` (the recorder, which must close its file) rclpy's SIGINT/SIGTERM handlers are
     not installed: the signals complete ``node.done`` instead, and the node's ``close()`` runs
-    before shutdown.
+    before shutdown. With ``usage``, ``-h``/``--help`` (before ``--ros-args``) prints ``usage()`` and
+    returns 0 without starting anything.
     """
+    if usage is not None and wants_help(sys.argv[1:] if args is None else list(args)[1:]):
+        print(usage(), flush=True)
+        return 0
     options = SignalHandlerOptions.NO if own_signals else SignalHandlerOptions.ALL
     if hasattr(signal, "SIGUSR1"):  # a hung node prints every thread's Python stack to stderr on SIGUSR1
         faulthandler.register(signal.SIGUSR1, all_threads=True)
