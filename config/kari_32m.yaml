@@ -13,7 +13,7 @@
       drag_tangential_reference: perimeter   # skin friction acts on the wetted perimeter pi d
       drag_normal_reference: diameter        # cross-flow drag on the projected width d (the note prints pi d: a misprint)
       nodes: 51
-      tension_floor: 10.0           # N, slack regularisation: smallest tension (see README)
+      tension_floor: 100.0          # N, slack regularisation: smallest tension (docs/model.md s. 1.3)
       slack_axial_stiffness_ratio: 0.05   # slack regularisation: axial resistance to shortening when slack
       breaking_load: 60000.0        # N, assumed rating (the note gives none): ~300 MPa on the 15.8 mm section
     sim:

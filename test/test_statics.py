@@ -132,13 +132,17 @@ def test_unreachable_top_is_refused() -> None:
 def test_tension_floor_and_exact_elasticity() -> None:
     """The regularised law: T = EA eps where taut, T >= floor always, no push."""
     props = _props()
-    eps = np.array([-0.05, -1e-3, 0.0, 1e-4, 4.5e-4, 2e-3])
+    eps = np.array([-0.05, -1e-3, 0.0, 1e-4, 4.5e-4, 2e-3, 5e-3])
     law = constitutive(eps, props)
     assert np.all(law.T >= props.tension_floor)
-    ea = props.axial_stiffness
-    # taut: exact to round-off (the floor's tail is T_f exp(-(EA eps - T_f)/T_f))
+    ea, floor = props.axial_stiffness, props.tension_floor
+    # taut: exact to round-off once EA eps is some 40 floors or more (the floor's tail T_f exp(-(EA eps - T_f)/T_f)
+    # is then below 1e-17 of the tension)
     assert law.T[-2:] == pytest.approx(ea * eps[-2:], rel=1e-12)
     assert math.isclose(law.dN[-1], ea, rel_tol=1e-12)
+    # a few floors up, the tail itself: T = T_f + T_f ln(1 + e^x), x = (EA eps - T_f)/T_f, is EA eps + T_f ln(1 + e^-x)
+    x = (ea * eps[4] - floor) / floor
+    assert law.T[4] - ea * eps[4] == pytest.approx(floor * math.log1p(math.exp(-x)), rel=1e-6, abs=1e-9)
     # slack: the axial equation resists shortening with k_c, the tension stays at the floor
     assert law.T[0] == pytest.approx(props.tension_floor, rel=1e-9)
     assert law.dN[0] == pytest.approx(props.slack_axial_stiffness, rel=1e-9)
