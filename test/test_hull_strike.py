@@ -20,8 +20,9 @@ from tether_checks import LOW_FLYING_HULL
 
 from tether_sim import cli
 from tether_sim.hull import HullModel, hull_lowest_point_at
+from tether_sim.messages import OK, WARN
 from tether_sim.params import load_params, parse_override, with_overrides
-from tether_sim.simulation import HullNearGroundWarning, Simulation
+from tether_sim.simulation import HullNearGroundWarning, Simulation, StreamedSimulation
 from tether_sim.studies import RunFailedError, run_discrete
 from tether_sim.sweep import load_spec, run_sweep
 
@@ -155,3 +156,17 @@ def test_a_sweep_keeps_a_struck_run_as_a_row_that_says_how_to_reproduce_it(tmp_p
                      if flag == "--set")
     run_params = with_overrides(conditions[0].params, {"turbulence.seed": 2})
     assert with_overrides(load_params(), overrides) == run_params
+
+
+def test_the_node_s_diagnostics_warn_when_the_hull_is_within_its_radius_of_the_ground():
+    streamed = StreamedSimulation(load_params())
+    simulator = streamed.statuses("aerostat_node", "fast", None, 0)[0]
+    assert simulator.level == OK and float(simulator.values["hull_clearance_m"]) > 700.0
+    # level hull, its confluence point (6.0 m below the axis, the lowest point) put 3 m above the ground
+    hull = load_params().hull
+    X = streamed.simulation.system.X.copy()
+    X[1], X[2] = 3.0 - hull.cm_below + hull.ct_below, 0.0
+    streamed.simulation.system.X = X
+    simulator = streamed.statuses("aerostat_node", "fast", None, 0)[0]
+    assert simulator.level == WARN and "3.00 m above the ground, within its radius (5.45 m)" in simulator.message
+    assert simulator.values["hull_clearance_m"] == "3.00"

@@ -29,7 +29,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from .hull import air_data, body_to_ground
+from .cable import C_GROUND_HEIGHT
+from .hull import air_data, body_to_ground, hull_lowest_point_at
 from .messages import ERROR, OK, WARN, DiagnosticStatus, NonFiniteError, check_telemetry
 from .params import Params
 from .system import (
@@ -349,7 +350,16 @@ class Simulation:
             "below_anchor_deepest_m": f"{self.ground.deepest_m:.2f}",
             "ground_contact_s": f"{self.ground.contact_s:.1f}",
             "grounded_length_m": f"{self.ground.grounded_last_m:.1f}",
+            "hull_clearance_m": f"{self.hull_clearance():.2f}",
+            "hull_clearance_min_m": f"{self.ground.hull_clearance_min_m:.2f}",
         }
+
+    def hull_clearance(self) -> float:
+        """The height (m) of the hull's lowest point above the ground level now (:data:`TIMESERIES_COLUMNS`'
+        ``hull_clearance_m``; zero or less is a ground strike)."""
+        system = self.system
+        ground_level = float(system.props.constants()[C_GROUND_HEIGHT])  # the anchor's level without a ground
+        return hull_lowest_point_at(system.model.constants(), system.X) - ground_level
 
     def winch_diagnostics(self) -> dict[str, str]:
         """The winch's state for ``/diagnostics`` (strings): length, speed, command, brake, limit, timeout."""
@@ -725,6 +735,10 @@ class StreamedSimulation:
             message = f"real time, {overruns} overruns in {pacing.get('steps', '0')} steps"
         else:
             level, message = OK, "fast mode (simulated time on /clock)"
+        clearance, radius = self.simulation.hull_clearance(), self.simulation.system.model.radius
+        if clearance < radius and level < WARN:
+            level, message = WARN, (f"the hull's lowest point is {clearance:.2f} m above the ground, within its "
+                                    f"radius ({radius:.2f} m)")
         if self.failure:
             level, message = ERROR, self.failure
         fresh = self.refused - self._refused_reported
