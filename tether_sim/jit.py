@@ -7,6 +7,10 @@ their own modules (:mod:`tether_sim.cable`, :mod:`tether_sim.hull`, :mod:`tether
 the first time they run and keeps that code in ``__pycache__`` beside the sources (or in
 ``NUMBA_CACHE_DIR``), so later processes load it instead of compiling again.
 
+A process that has to compile (a cold cache: the first run on a machine, or after the sources
+changed) says so once on stderr, since it then sits silent for about a minute
+(:data:`COMPILING_NOTICE`); a process that loads the cached code prints nothing.
+
 Switching the JIT off, for debugging with pdb or coverage: ``TETHER_SIM_JIT=0`` (or numba's own
 ``NUMBA_DISABLE_JIT=1``). The same functions then run as the plain Python they are written in:
 identical equations, much slower (a coupled step takes milliseconds instead of microseconds).
@@ -15,6 +19,7 @@ identical equations, much slower (a coupled step takes milliseconds instead of m
 from __future__ import annotations
 
 import os
+import sys
 from collections.abc import Callable
 from typing import Any, TypeVar
 
@@ -27,8 +32,36 @@ FAST_MATH = {"nsz", "arcp", "contract", "reassoc"}
 """LLVM's fast-math flags the compiled code may use: reassociation and contraction (FMA), which change
 results at round-off level only. Not 'nnan'/'ninf': the Newton loop's finiteness checks must stay."""
 
+COMPILING_NOTICE = ("tether_sim: compiling the model's step (first run with this cache, about a minute; "
+                    "later runs load it)...")
+"""The one line on stderr of a process whose compiled functions are not in the cache."""
+
 if JIT_ENABLED:
     import numba
+    from numba.core import event
+
+    class _CompileNotice(event.Listener):
+        """Prints :data:`COMPILING_NOTICE` at the first compilation of one of this package's functions.
+
+        numba raises its ``numba:compile`` event only on a cache miss (a cached function is loaded
+        without it), so a warm process stays quiet.
+        """
+
+        announced = False
+
+        def on_start(self, event_: event.Event) -> None:
+            if self.announced:
+                return
+            dispatcher = (event_.data or {}).get("dispatcher")
+            module = getattr(getattr(dispatcher, "py_func", None), "__module__", "") or ""
+            if module.split(".")[0] == "tether_sim":
+                self.announced = True
+                print(COMPILING_NOTICE, file=sys.stderr, flush=True)
+
+        def on_end(self, event_: event.Event) -> None:
+            del event_
+
+    event.register("numba:compile", _CompileNotice())
 
     def compiled(function: F) -> F:
         """Compile ``function`` in nopython mode, caching the machine code on disk.
@@ -58,4 +91,4 @@ else:
         return function
 
 
-__all__ = ["JIT_ENABLED", "compiled", "inlined"]
+__all__ = ["COMPILING_NOTICE", "JIT_ENABLED", "compiled", "inlined"]
