@@ -3,6 +3,7 @@
 Exit status: 0 after Ctrl-C, SIGTERM or a node that finished its run (``duration``); 2 for an
 invalid parameter at start (:class:`~tether_sim_ros.parameters.StartupParameterError`, one line on
 stderr naming it); 1 when the node cannot start for another reason (:class:`StartupError`).
+``-h``/``--help`` before ``--ros-args`` prints the node's parameters and exits 0 (:mod:`.node_help`).
 SIGUSR1 prints every thread's Python stack to stderr (:mod:`faulthandler`), for a node that seems hung.
 """
 
@@ -20,6 +21,7 @@ from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 from rclpy.task import Future
 
+from .node_help import help_requested, help_text
 from .parameters import StartupParameterError
 
 __all__ = ["StartupError", "run_node"]
@@ -56,6 +58,9 @@ def run_node(
     not installed: the signals complete ``node.done`` instead, and the node's ``close()`` runs
     before shutdown.
     """
+    if help_requested(args):  # --help: the node's parameters, and exit 0 without starting ROS
+        print(help_text(sys.modules[factory.__module__], name), end="")
+        return 0
     options = SignalHandlerOptions.NO if own_signals else SignalHandlerOptions.ALL
     if hasattr(signal, "SIGUSR1"):  # a hung node prints every thread's Python stack to stderr on SIGUSR1
         faulthandler.register(signal.SIGUSR1, all_threads=True)

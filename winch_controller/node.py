@@ -32,6 +32,7 @@ from tether_sim_ros.runner import run_node
 
 NAME = "winch_controller"
 JOINT = "winch"
+PHYSICS = ("winch",)
 
 PARAMETERS = (
     NodeParameter("tension_setpoint", 0.0, "drum tension to hold; 0: the tension of the first /winch/state", "N",
@@ -51,7 +52,7 @@ class WinchController(Node):
 
     def __init__(self) -> None:
         super().__init__(NAME)
-        self.settings = ParameterSet(self, PARAMETERS, physics=("winch",), on_change=self._on_parameters)
+        self.settings = ParameterSet(self, PARAMETERS, physics=PHYSICS, on_change=self._on_parameters)
         self.controller = TensionController(self.settings["tension_setpoint"], self.settings["kp"],
                                             self.settings["ki"], self.settings.params.winch.max_speed)
         self._latest: tuple[float, float] | None = None  # (stamp s, drum tension N) not yet used
