@@ -36,6 +36,8 @@ setup(
             "recorder_node = recorder_node.node:main",
             "replay_node = replay_node.node:main",
             "winch_controller = winch_controller.node:main",
+            # ros2 param / service call / topic in their simplest forms (the ros2 CLI is not on PyPI)
+            "tether-sim-ros = tether_sim_ros.cli:main",
         ],
     },
 )
