@@ -7,14 +7,21 @@
   <maintainer email="tether-sim@example.com">tether_sim maintainers</maintainer>
   <license>Apache-2.0</license>
 
+  <!-- The ROS-free core (tether_sim/). Every runtime dependency has a rosdep key (ros/rosdistro,
+       rosdep/python.yaml). Versions tested: requirements.txt. -->
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
-  <exec_depend>python3-numba</exec_depend>
+  <exec_depend>python3-numba</exec_depend>       <!-- the compiled step; brings llvmlite -->
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
-  <!-- rosbag2-compatible MCAP files (tether_sim.bag). mcap-ros2-support (the dynamic CDR
-       serializer) has no rosdep key: it comes from pip (requirements.txt, setup.py). -->
-  <exec_depend>python3-mcap</exec_depend>
+  <exec_depend>python3-tqdm</exec_depend>        <!-- progress bars of the long studies -->
+  <!-- Pip-only (no system package; these rosdep keys install with pip): mcap-ros2-support, which
+       brings mcap (the rosbag2-compatible MCAP files of tether_sim.bag), and rosbags (CDR of the
+       offline bags; the tests' independent bag reader), with their own pip dependencies (zstandard,
+       lz4, apsw, ruamel.yaml). Optional, no rosdep key: dask and distributed (the 'dask' extra of
+       setup.py, requirements-dask.txt) for the studies on a Dask cluster. -->
+  <exec_depend>mcap-ros2-support</exec_depend>
+  <exec_depend>python3-rosbags-pip</exec_depend>
 
   <!-- the nodes: gust_node, aerostat_node, recorder_node, replay_node, winch_controller -->
   <exec_depend>rclpy</exec_depend>
@@ -30,7 +37,6 @@
 
   <test_depend>python3-pytest</test_depend>
   <test_depend>domain_coordinator</test_depend>
-  <!-- rosbags (CDR for the offline bags; the tests' bag reader) has no rosdep key: pip, requirements.txt -->
 
   <export>
     <build_type>ament_python</build_type>
