@@ -34,9 +34,14 @@ import yaml
 
 __all__ = ["main", "message_to_yaml"]
 
-DISCOVERY_SETTLE_S = 1.0
-"""``topic list``: the graph is taken as discovered once its topics have not changed for this long."""
+DISCOVERY_SETTLE_S = 2.0
+"""``topic list``: the graph is taken as discovered once its nodes and topics have not changed for this long (s)."""
 
+
+ECHO_DEPTH = 10000
+"""``topic echo``'s reader history: DDS receives (and acknowledges) into it on its own thread, so a burst (a
+replay at ten times its speed) waits there while Python prints, instead of being dropped as the oldest of
+a short history."""
 
 RESEND_AFTER_S = 1.0
 """A service request with no answer after this long is sent again (see :func:`_call`)."""
@@ -152,20 +157,25 @@ def _trigger(ros: Any, args: argparse.Namespace) -> int:
 
 
 def _topics(ros: Any, timeout: float) -> dict[str, list[str]]:
-    """The graph's topics once discovery has settled (no change for DISCOVERY_SETTLE_S), at most ``timeout``."""
+    """The graph's topics once discovery has settled, at most ``timeout`` s.
+
+    Settled: neither the nodes nor the topics seen have changed for DISCOVERY_SETTLE_S (each
+    participant is discovered on its own, and its topics after it), and at least one node besides
+    this one is seen.
+    """
     import rclpy
 
     deadline = time.monotonic() + timeout
-    seen: dict[str, list[str]] = {}
+    seen: tuple[Any, Any] = (None, None)
     stable_since = time.monotonic()
     while time.monotonic() < deadline:
         rclpy.spin_once(ros, timeout_sec=0.1)
-        now = dict(ros.get_topic_names_and_types())
+        now = (sorted(ros.get_node_names_and_namespaces()), dict(ros.get_topic_names_and_types()))
         if now != seen:
             seen, stable_since = now, time.monotonic()
-        elif seen and time.monotonic() - stable_since >= DISCOVERY_SETTLE_S:
+        elif len(now[0]) > 1 and time.monotonic() - stable_since >= DISCOVERY_SETTLE_S:
             break
-    return seen
+    return seen[1] or {}
 
 
 def _plain(value: Any) -> Any:
@@ -222,7 +232,7 @@ def _topic_echo(ros: Any, args: argparse.Namespace) -> int:
         print(message_to_yaml(msg) + "---", flush=True)
 
     ros.create_subscription(_message_class(types[0]), topic, show,
-                            QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE))
+                            QoSProfile(depth=ECHO_DEPTH, reliability=ReliabilityPolicy.RELIABLE))
     while not args.count or received < args.count:
         rclpy.spin_once(ros, timeout_sec=0.5)
     return 0
