@@ -114,7 +114,7 @@ def test_turbulence_ensemble(tmp_path) -> None:
 
 
 def test_table3_and_figures_run_short(tmp_path) -> None:
-    """The study commands end to end on short runs (the real ones take minutes: see the README)."""
+    """The study commands end to end on short runs (the real ones take minutes: docs/cli.md)."""
     result = _run("table3", "--duration", "4", "--jobs", "2", "--out", str(tmp_path / "t3"))
     assert result.returncode == 0, result.stderr
     rows = (tmp_path / "t3" / "table3.csv").read_text().splitlines()
@@ -168,7 +168,7 @@ def test_spectral_writes_the_prediction_and_the_transfer_function(tmp_path) -> N
 
 
 def test_spectral_refuses_an_unstable_trim() -> None:
-    # the default geometry with the note's static aerodynamics alone is unstable at 32.5 m/s (README)
+    # the default geometry with the note's static aerodynamics alone is unstable at 32.5 m/s (docs/results.md)
     result = _run("spectral", "--wind", "32.5", "--duration", "600", "--set", "tether.nodes=11",
                   "--set", "aero.rate_terms=none")
     assert result.returncode == 1
@@ -188,7 +188,7 @@ def test_spectral_table3_scales_with_sigma_and_reports_unstable_winds(tmp_path) 
     low, high = by_key[(0.9, 12.5)], by_key[(2.5, 12.5)]
     assert high["tension_top_std_N"] == pytest.approx(low["tension_top_std_N"] * 2.5 / 0.9, rel=1e-12)
     assert not low["error"] and low["published_tension_top_std_N"] == 436.0
-    # that trim is dynamically unstable at 32.5 m/s (README): said per row, not hidden
+    # that trim is dynamically unstable at 32.5 m/s (docs/results.md): said per row, not hidden
     assert "dynamically unstable" in by_key[(0.9, 32.5)]["error"]
     summary = json.loads(result.stdout)
     assert summary["failed"] >= 5
@@ -244,3 +244,23 @@ def test_winch_refuses_a_bad_profile_with_one_line(tmp_path, text: str | None, f
     assert result.returncode == 2, result.stderr
     assert fragment.format(path=path) in result.stderr.splitlines()[-1]
     assert "Traceback" not in result.stderr
+
+
+def test_a_cold_cache_says_it_compiles_once_and_a_warm_one_says_nothing(tmp_path) -> None:
+    """The first run with an empty numba cache prints the compiling notice once on stderr; the next run, which
+    loads that cache, prints nothing about it (numba's compile event fires only on a cache miss)."""
+    import os
+
+    from tether_sim.jit import COMPILING_NOTICE, JIT_ENABLED
+
+    if not JIT_ENABLED:
+        pytest.skip("TETHER_SIM_JIT=0: nothing is compiled")
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "cache")}
+    command = [sys.executable, "-m", "tether_sim.cli", "cable", "--top", "300", "900", "--json"]
+    cold = subprocess.run(command, capture_output=True, text=True, timeout=600, check=False, env=env)
+    assert cold.returncode == 0, cold.stderr
+    assert cold.stderr.count(COMPILING_NOTICE) == 1, cold.stderr
+    assert any((tmp_path / "cache").rglob("*.nbi"))  # the compiled code went to the cache asked for
+    warm = subprocess.run(command, capture_output=True, text=True, timeout=600, check=False, env=env)
+    assert warm.returncode == 0 and COMPILING_NOTICE not in warm.stderr, warm.stderr
+    assert json.loads(warm.stdout).keys() == json.loads(cold.stdout).keys()

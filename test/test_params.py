@@ -99,22 +99,22 @@ def test_override_strings() -> None:
     assert with_overrides(p, {"sim.dt": 0.01}).sim.dt == 0.01
 
 
-def test_every_parameter_is_documented_in_the_readme() -> None:
-    readme = (Path(__file__).resolve().parent.parent / "README.md").read_text()
-    missing = [spec.name for spec in parameter_specs() if f"`{spec.name}`" not in readme]
-    assert not missing, f"parameters missing from the README's table: {missing}"
+def test_every_parameter_is_documented_in_docs_parameters() -> None:
+    table = (Path(__file__).resolve().parent.parent / "docs" / "parameters.md").read_text()
+    missing = [spec.name for spec in parameter_specs() if f"`{spec.name}`" not in table]
+    assert not missing, f"parameters missing from docs/parameters.md: {missing}"
     for spec in parameter_specs():
         assert spec.unit and spec.doc, spec.name
 
 
-def test_readme_parameter_table_is_current() -> None:
-    """The README's table is exactly what `tether-sim params` prints for the shipped defaults."""
+def test_docs_parameter_table_is_current() -> None:
+    """docs/parameters.md's table is exactly what `tether-sim params` prints for the shipped defaults."""
     from tether_sim.cli import parameter_table
 
-    readme = (Path(__file__).resolve().parent.parent / "README.md").read_text()
+    readme = (Path(__file__).resolve().parent.parent / "docs" / "parameters.md").read_text()
     start = readme.index("<!-- params-table:start -->\n") + len("<!-- params-table:start -->\n")
     end = readme.index("<!-- params-table:end -->")
-    assert readme[start:end] == parameter_table(load_params()), "regenerate it with: tether-sim params"
+    assert readme[start:end] == parameter_table(load_params()), "regenerate: tools/update_readme_params.py"
 
 
 # ---------------------------------------------------------------------------------------------

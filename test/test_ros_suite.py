@@ -2,18 +2,17 @@
 
 One suite per module (own domain id, localhost discovery); an in-process listener hears every
 topic. Checks: every topic with its documented type and rate, latency, the quaternion against the
-model's pitch, the README's ground-station example, bad /wind refused while publishing goes on,
+model's pitch, bad /wind refused while publishing goes on,
 parameters refused at run time with a reason, the breaking-load ERROR, the services, and the
-recorder's file after SIGTERM read back by rosbags with every message deserialized.
+recorder's file after SIGTERM read back by rosbags with every message deserialized. (The README's
+ground station runs in test_ros_cli.py, with the nodes of its own quick start.)
 """
 
 from __future__ import annotations
 
 import math
-import re
 import signal
 import statistics
-import sys
 import time
 from pathlib import Path
 from types import SimpleNamespace
@@ -114,22 +113,6 @@ def test_pose_carries_the_model_pitch_in_ros_conventions(suite):
         assert odom.child_frame_id == "base_link"
         assert odom.pose.pose == by_stamp[stamp_s(odom)].pose
         assert odom.twist.twist.angular.y == pytest.approx(-twists[odoms.index(odom)].twist.angular.y)
-
-
-def test_readme_ground_station_example(suite):
-    text = (ROOT / "README.md").read_text()
-    block = re.search(r"<!-- example:start -->\s*```python\n(.*?)```", text, re.S).group(1)
-    assert len([line for line in block.splitlines() if line.strip()]) <= 10
-    script = suite.graph.workdir / "ground_station.py"
-    script.write_text(block)
-    station = suite.graph.start_command("ground_station", [sys.executable, str(script)])
-    try:
-        assert wait_until(lambda: station.text().count("tether pulls the hull") >= 5, 30.0), station.text()
-    finally:
-        station.stop(signal.SIGINT)
-    line = [ln for ln in station.text().splitlines() if "tether pulls the hull" in ln][-1]
-    fx, fz = (float(v) for v in re.search(r"\((-?\d+), (-?\d+)\) N", line).groups())
-    assert fx < 0.0 and fz < 0.0  # down and upwind, towards the anchor
 
 
 def test_bad_wind_is_refused_and_publishing_goes_on(suite):

@@ -43,7 +43,8 @@ from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseStamped, WrenchStamped
 from rcl_interfaces.srv import SetParameters
 from rclpy.parameter import Parameter
-from ros_harness import BIN, ROOT, Listener, listening, ros_graph, wait_until
+from readme_snippets import snippet
+from ros_harness import BIN, Listener, listening, ros_graph, wait_until
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
 from std_srvs.srv import Trigger
@@ -278,8 +279,7 @@ def test_readme_minimal_controller_example(loop):
     all hauling in. (With the README's own 7000 N the set point may lie within a few newtons of the tension
     the earlier tests left, and the lagged drive may then still pay out while the tension has crossed it.)
     """
-    text = (ROOT / "README.md").read_text()
-    block = re.search(r"<!-- winch-example:start -->\s*```python\n(.*?)```", text, re.S).group(1)
+    block = snippet("minimal-controller")
     listener = loop.listener
     with listener.lock:
         tension = listener.messages["/winch/state"][-1].msg.effort[0]
@@ -299,6 +299,7 @@ def test_readme_minimal_controller_example(loop):
 
         assert listener.wait_for(lambda: len(moving()) >= 5, 10.0)
     finally:
-        station.stop(signal.SIGINT)
+        status = station.stop(signal.SIGINT)
+    assert status == 0 and "Traceback" not in station.text(), station.text()  # Ctrl-C ends it quietly
     for msg in moving()[:5]:
         assert msg.velocity[0] < 0.0 and msg.effort[0] < setpoint, (msg.velocity[0], msg.effort[0], setpoint)
