@@ -178,7 +178,7 @@ def stats_after(whole: dict, head: dict, n_whole: int, n_head: int) -> dict[str,
 
 def run_ours(segments: int, duration: float) -> dict:
     # Untimed first: a 1 s run compiles into numba's on-disk cache if the sources changed since the
-    # last run (a one-off cost, stated apart in the README), so the timed process starts warm, as
+    # last run (a one-off cost, stated apart in docs/performance.md), so the timed process starts warm, as
     # every run after a machine's first does.
     run_ours_process(segments, 1.0)
     out, wall = run_ours_process(segments, duration)

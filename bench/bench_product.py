@@ -14,7 +14,7 @@ Figures (names for ``--only``):
 
 * ``turbulence_1h``: ``tether-sim turbulence --wind 17.5 --sigma 0.9 --duration 3600 --out DIR``;
 * ``table3_default``, ``table3_note_trim``: ``tether-sim table3 --out DIR --jobs 2`` (target <= 60 s),
-  the second with ``--config config/kari_32m_note_trim.yaml`` (the default ground policy, as the README's table);
+  the second with ``--config config/kari_32m_note_trim.yaml`` (the default ground policy, as docs/results.md's table);
 * ``spectral_table3``: ``tether-sim spectral --table3 --out DIR`` (compared with results_spectral.json);
 * ``node_cpu``: ``aerostat_node`` in real time at 50 Hz (``sim.dt:=0.02``) fed by ``gust_node``
   (turbulence, same step), every output heard by a subscriber in this process; CPU time of the node

@@ -237,7 +237,9 @@ def test_truncated_file_streams_and_repairs(tmp_path):
 
 
 def test_the_docs_topic_table_is_the_code_s():
-    """The README's topic table is exactly tether_sim.messages.TOPICS (name, type, frame, rate, meaning, sign)."""
+    """The README's topic table is exactly tether_sim.messages.TOPICS (name, type, frame, rate, meaning, sign).
+
+    tools/update_readme_params.py writes it."""
     text = (ROOT / "README.md").read_text()
     start = text.index("<!-- topics-table:start -->\n") + len("<!-- topics-table:start -->\n")
     table = text[start : text.index("<!-- topics-table:end -->")].strip().splitlines()

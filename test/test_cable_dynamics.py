@@ -186,7 +186,7 @@ def _smooth_heave_run(nodes: int, dt: float) -> np.ndarray:
 def test_order_of_accuracy_is_two() -> None:
     """Refining ds and dt together (theta = 0.5): the differences between levels fall by 4.
 
-    Measured orders 1.99-2.02 (README); the bound [1.8, 2.2] allows for the next term.
+    Measured orders 1.99-2.02 (docs/verification.md); the bound [1.8, 2.2] allows for the next term.
     """
     levels = [_smooth_heave_run(n, dt) for n, dt in ((21, 0.2), (41, 0.1), (81, 0.05))]
     coarse = np.max(np.abs(levels[0] - levels[1]), axis=0)

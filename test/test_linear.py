@@ -98,7 +98,7 @@ def test_transfer_function_equals_the_direct_solve(monkeypatch: pytest.MonkeyPat
 
 def test_unstable_trim_has_no_spectral_estimate() -> None:
     """Default geometry at 27.5 m/s with the note's static aerodynamics alone (``aero.rate_terms: none``):
-    the trim is dynamically unstable (README); the estimate says so."""
+    the trim is dynamically unstable (docs/results.md); the estimate says so."""
     params = load_params(overrides={"wind.speed": 27.5, "turbulence.duration": 600.0, "aero.rate_terms": "none"})
     with pytest.raises(ValueError, match="dynamically unstable"):
         spectral_tension(params)

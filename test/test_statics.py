@@ -23,7 +23,7 @@ def test_no_wind_matches_the_elastic_catenary(top: tuple[float, float]) -> None:
     """Irvine's elastic catenary: end tensions and angles within 0.1 % at the default 51 nodes.
 
     Two taut shapes of the kind the aerostat holds (top tension 4.8 and 5.9 kN). The box scheme
-    is second order in ds; measured errors at 51 nodes are below 7e-4 (README table), so 0.1 %
+    is second order in ds; measured errors at 51 nodes are below 7e-4 (docs/verification.md), so 0.1 %
     is met with margin; the sagging shape of the next test needs more nodes.
     """
     props = _props(**CALM_NO_DRAG)

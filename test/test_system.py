@@ -113,7 +113,7 @@ def test_coupling_is_second_order_at_theta_half() -> None:
 
     The monolithic step is the trapezoidal rule for hull and tether together, so the observed order
     must be 2. Space is refined with time, keeping the tether's Courant numbers fixed: refining dt
-    alone leaves its unresolved axial modes outside the asymptotic range. Measured 2.20 (README,
+    alone leaves its unresolved axial modes outside the asymptotic range. Measured 2.20 (docs/verification.md,
     bench/convergence_coupled.py); the bound [1.7, 2.3] allows for the next term.
     """
     series = [_peak_and_series(dt, 0.5, nodes)[1] for dt, nodes in ((0.2, 51), (0.1, 101), (0.05, 201))]
@@ -154,7 +154,7 @@ def test_turbulence_runs_are_reproducible_bit_for_bit() -> None:
 
 def test_top_node_follows_the_confluence_point_for_an_hour() -> None:
     """A 3600 s turbulence run (sigma 0.9 m/s at 17.5 m/s, a Table 3 condition): the integrated top node
-    stays within 0.1 m of the confluence point (measured 3 mm; README for stronger turbulence)."""
+    stays within 0.1 m of the confluence point (measured 3 mm; docs/verification.md for stronger turbulence)."""
     params = turbulence_params(load_params(), 17.5, 0.9, 3600.0, 1)
     result = run_turbulence(params)
     assert result.summary["top_gap_max_m"] < 0.1
@@ -194,7 +194,7 @@ def test_linear_stability_predicts_the_nonlinear_growth() -> None:
     """The trim's least-damped mode from the linearised step matches what a small gust excites.
 
     Default geometry at 22.5 m/s with the note's static aerodynamics alone (``aero.rate_terms: none``):
-    the pitch-heave mode (0.16 Hz) grows (the note's coefficients have no pitch damping; README). A
+    the pitch-heave mode (0.16 Hz) grows (the note's coefficients have no pitch damping; docs/results.md). A
     0.2 m/s gust excites it; the envelope of the tension oscillation must grow at the linear rate:
     between windows 50 s apart, within 25 % of the rate (the envelope of a single mode is exact up to
     the other, decaying modes and the gust's own transient).

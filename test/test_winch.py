@@ -411,7 +411,7 @@ def test_a_fast_haul_in_stops_at_the_minimum_length_without_a_spurious_tension_s
 
 
 def test_the_shipped_example_profile_is_valid_and_within_the_limits() -> None:
-    """docs/examples/winch_profile.csv (the README's example): readable, and never beyond winch.max_speed."""
+    """docs/examples/winch_profile.csv (docs/cli.md's example): readable, and never beyond winch.max_speed."""
     from pathlib import Path
 
     profile = WinchProfile.from_csv(Path(__file__).resolve().parent.parent / "docs" / "examples" / "winch_profile.csv")

@@ -7,8 +7,8 @@ Ch. 2 Sec. 2: the characteristic ULS tension is the most probable maximum, estim
 fit of the maxima of independent realisations; DNV-RP-C205 on fitting sample maxima; API RP 2SK:
 a statistical fit of the extremes of several simulations; Bai, *Marine Structural Design*, 2003,
 ch. 3: the SNAME procedure, ten 3-hour maxima fitted by maximum likelihood, moments as the simpler
-alternative. The standards' texts were not at hand when this was written: the README says what was
-and was not checked), that distribution is taken as a Gumbel (Type I largest) distribution,
+alternative. The standards' texts were not at hand: docs/cli.md says what is and is not checked
+against them), that distribution is taken as a Gumbel (Type I largest) distribution,
 
     F(x) = exp(-exp(-(x - a) / b)),   location a (N), scale b > 0 (N),
 

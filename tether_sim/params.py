@@ -818,7 +818,7 @@ def with_overrides(params: Params, overrides: Mapping[str, Any]) -> Params:
 
 @dataclass(frozen=True)
 class ParameterSpec:
-    """One parameter of the table: for the README table, the ROS parameter descriptors and every check.
+    """One parameter of the table: for the table of docs/parameters.md, the ROS parameter descriptors and every check.
 
     ``lo``/``hi`` (open ends with ``lo_open``/``hi_open``) bound numbers, ``choices`` strings;
     ``allowed`` is the range as text (:func:`range_text`). :meth:`check` is the check the loader,

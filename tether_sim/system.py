@@ -599,7 +599,7 @@ class CoupledSystem:
         and tensions of the :class:`~tether_sim.telemetry.Telemetry` are views of it (a new array each
         call: an earlier telemetry never changes). The wind at the hull and at the anchor is the wind
         model's kernel as the hull sees it, as :meth:`WindModel.velocity` gives it; positions or a time
-        outside the wind's limits raise its ValueError (:mod:`tether_sim.wind.limits`), as that did.
+        outside the wind's limits raise its ValueError (:mod:`tether_sim.wind.limits`).
         """
         X = self._state[self._n_cable :]
         t = self.time

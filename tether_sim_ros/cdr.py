@@ -11,7 +11,7 @@ rclpy's serializer produces (little-endian CDR with its 4-byte encapsulation hea
 frames and values are those of :mod:`tether_sim.messages`, unchanged.
 
 Only fixed layouts are packed here (strings of the suite's constant frame names, sequences whose
-length is the node count); anything else goes through rclpy as before. No ROS import.
+length is the node count); anything else goes through rclpy's own serializer. No ROS import.
 """
 
 from __future__ import annotations
