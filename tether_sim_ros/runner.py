@@ -3,6 +3,7 @@
 Exit status: 0 after Ctrl-C, SIGTERM or a node that finished its run (``duration``); 2 for an
 invalid parameter at start (:class:`~tether_sim_ros.parameters.StartupParameterError`, one line on
 stderr naming it); 1 when the node cannot start for another reason (:class:`StartupError`).
+``-h``/``--help`` before ``--ros-args`` prints the node's parameters and exits 0 (:mod:`.node_help`).
 SIGUSR1 prints every thread's Python stack to stderr (:mod:`faulthandler`), for a node that seems hung.
 """
 
@@ -20,9 +21,10 @@ from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 from rclpy.task import Future
 
+from .node_help import help_requested, help_text
 from .parameters import StartupParameterError
 
-__all__ = ["StartupError", "run_node", "wants_help"]
+__all__ = ["StartupError", "run_node"]
 
 
 class StartupError(Exception):
@@ -43,12 +45,6 @@ def _spin_until_done(executor: SingleThreadedExecutor, done: Future) -> None:
         executor.spin_once()
 
 
-def wants_help(args: Sequence[str]) -> bool:
-    """True when ``-h`` or ``--help`` comes before ``--ros-args`` in ``args`` (the command line without argv[0])."""
-    before = list(args)[: list(args).index("--ros-args")] if "--ros-args" in args else list(args)
-    return "-h" in before or "--help" in before
-
-
 def run_node(
     factory: Callable[[], Node],
     name: str,
@@ -61,11 +57,12 @@ def run_node(
     A node with a ``done`` future (``rclpy.task.Future``) is spun until that completes. With
     ``own_signals`` (the recorder, which must close its file) rclpy's SIGINT/SIGTERM handlers are
     not installed: the signals complete ``node.done`` instead, and the node's ``close()`` runs
-    before shutdown. With ``usage``, ``-h``/``--help`` (before ``--ros-args``) prints ``usage()`` and
-    returns 0 without starting anything.
+    before shutdown. ``-h``/``--help`` (before ``--ros-args``) prints ``usage()`` (a node's own text) or,
+    without it, the node's parameters (:func:`.node_help.help_text`), and returns 0 without starting anything.
     """
-    if usage is not None and wants_help(sys.argv[1:] if args is None else list(args)[1:]):
-        print(usage(), flush=True)
+    if help_requested(args):  # --help: the node's parameters, and exit 0 without starting ROS
+        text = usage() + "\n" if usage is not None else help_text(sys.modules[factory.__module__], name)
+        print(text, end="", flush=True)
         return 0
     options = SignalHandlerOptions.NO if own_signals else SignalHandlerOptions.ALL
     if hasattr(signal, "SIGUSR1"):  # a hung node prints every thread's Python stack to stderr on SIGUSR1
