@@ -14,7 +14,7 @@ import warnings
 import numpy as np
 import pytest
 from scipy.integrate import cumulative_trapezoid
-from tether_checks import central_difference_jacobian
+from tether_checks import LOW_FLYING_HULL, central_difference_jacobian
 
 from tether_sim.cable import (
     T_G1,
@@ -234,13 +234,13 @@ def _contact_bound(props: CableProperties, speed: float) -> float:
 
 
 def test_dynamic_run_keeps_every_node_within_the_contact_deflection() -> None:
-    """The note-trim preset under a strong, long down-gust (test_simulation's DIP: 15 m below the anchor
-    without a ground): with the ground the lower tether lands on it and no node sinks deeper than the
+    """A low-flying hull (tether_checks.LOW_FLYING_HULL) under a strong, long down-gust (test_simulation's DIP:
+    15 m below the anchor without a ground): with the ground the lower tether lands on it and no node sinks deeper than the
     energy bound of :func:`_contact_bound` for the fastest arrival measured (nodes within 1 m of the
     surface). Measured: 43 mm deep at 2.4 m/s (bound 135 mm, static deflection 24.6 mm); 167 m grounded,
     28 s in contact, reported by the run."""
-    params = load_params("config/kari_32m_note_trim.yaml", overrides={
-        "gust.speed": -15.0, "gust.length": 400.0, "wind.speed": 12.5, "gust.start": 2.0})
+    params = load_params(None, overrides={
+        **LOW_FLYING_HULL, "gust.speed": -15.0, "gust.length": 400.0, "wind.speed": 12.5, "gust.start": 2.0})
     simulation = Simulation(params, kind="gust")
     props = simulation.system.props
     surface = _surface(props)

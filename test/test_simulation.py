@@ -12,19 +12,19 @@ import warnings
 
 import numpy as np
 import pytest
+from tether_checks import LOW_FLYING_HULL
 
 from tether_sim.params import load_params
 from tether_sim.simulation import GroundClearanceError, Simulation, StreamedSimulation, anchor_wind, with_triggered_gust
 from tether_sim.wind import MeanWind, one_cosine_profile
 
-PRESET = "config/kari_32m_note_trim.yaml"
-# A strong, long down-gust over the low-flying preset's tether: it reaches below the anchor about
+# A strong, long down-gust over a low-flying hull's tether: it reaches below the anchor about
 # 21 s after the gust's onset at the hull (15 m below at the deepest; measured with 'warn').
-DIP = {"gust.speed": -15.0, "gust.length": 400.0, "wind.speed": 12.5, "gust.start": 2.0}
+DIP = {**LOW_FLYING_HULL, "gust.speed": -15.0, "gust.length": 400.0, "wind.speed": 12.5, "gust.start": 2.0}
 
 
 def _dip(policy: str) -> Simulation:
-    return Simulation(load_params(PRESET, overrides={**DIP, "sim.below_anchor": policy}), kind="gust")
+    return Simulation(load_params(None, overrides={**DIP, "sim.below_anchor": policy}), kind="gust")
 
 
 def test_below_anchor_fail_stops_every_front_end():
