@@ -72,6 +72,7 @@ from tether_sim.messages import (
     clock_message,
     diagnostics_message,
     load_status,
+    overloaded,
     stamp_ns,
 )
 from tether_sim.params import ParameterError
@@ -344,13 +345,13 @@ class AerostatNode(Node):
             self._joint_state.publish(winch_state)
         breaking_load = self.settings.params.tether.breaking_load
         # the largest tension decides the load status (load_status); its text is only built when it is sent
-        overloaded = len(telemetry.node_tensions_N) > 0 and float(telemetry.node_tensions_N.max()) > breaking_load
-        load = load_status(telemetry, breaking_load) if overloaded else None
+        over = overloaded(telemetry, breaking_load)
+        load = load_status(telemetry, breaking_load) if over else None
         if load is not None and load.level >= ERROR:
             self.get_logger().error(load.message, throttle_duration_sec=1.0)
-        if steps % self.diagnostics_every == 0 or overloaded or self._load_error:
+        if steps % self.diagnostics_every == 0 or over or self._load_error:
             self._publish_diagnostics(telemetry, load)
-        self._load_error = overloaded
+        self._load_error = over
         return not self._finished()
 
     def _report_failure(self) -> bool:

@@ -235,8 +235,8 @@ def _contact_bound(props: CableProperties, speed: float) -> float:
 
 def test_dynamic_run_keeps_every_node_within_the_contact_deflection() -> None:
     """A low-flying hull (tether_checks.LOW_FLYING_HULL) under a strong, long down-gust (test_simulation's DIP:
-    15 m below the anchor without a ground): with the ground the lower tether lands on it and no node sinks deeper than the
-    energy bound of :func:`_contact_bound` for the fastest arrival measured (nodes within 1 m of the
+    15 m below the anchor without a ground): with the ground the lower tether lands on it and no node sinks
+    deeper than the energy bound of :func:`_contact_bound` for the fastest arrival measured (nodes within 1 m of the
     surface). Measured: 43 mm deep at 2.4 m/s (bound 135 mm, static deflection 24.6 mm); 167 m grounded,
     28 s in contact, reported by the run."""
     params = load_params(None, overrides={

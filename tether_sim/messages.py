@@ -25,6 +25,7 @@ import numpy as np
 
 from .frames import ros_pose_twist
 from .telemetry import Telemetry
+from .winch import WINCH_JOINT
 
 __all__ = [
     "BASE_FRAME",
@@ -46,6 +47,8 @@ __all__ = [
     "clock_message",
     "diagnostics_message",
     "load_status",
+    "overloaded",
+    "peak_tension",
     "stamp",
     "stamp_ns",
     "telemetry_messages",
@@ -330,7 +333,7 @@ def telemetry_messages(
             "sensor_msgs/msg/JointState",
             {
                 "header": _header(time_ns, ""),
-                "name": ["winch"],
+                "name": [WINCH_JOINT],
                 "position": [float(tel.tether_length_m)],
                 "velocity": [float(tel.reel_speed_mps)],
                 "effort": [float(tel.tension_ground_N)],
@@ -392,9 +395,20 @@ def diagnostics_message(time_ns: int, statuses: Sequence[DiagnosticStatus]) -> M
     )
 
 
+def peak_tension(tel: Telemetry) -> float:
+    """The largest node tension (N; 0 for a tether without nodes)."""
+    return float(np.max(tel.node_tensions_N)) if len(tel.node_tensions_N) else 0.0
+
+
+def overloaded(tel: Telemetry, breaking_load: float) -> bool:
+    """The load rule of :func:`load_status`: the largest node tension exceeds ``breaking_load`` (N)."""
+    return peak_tension(tel) > breaking_load
+
+
 def load_status(tel: Telemetry, breaking_load: float, name: str = "aerostat_node: tether load") -> DiagnosticStatus:
-    """The tether-load status: ERROR while the largest node tension exceeds ``breaking_load`` (N), else OK."""
-    peak = float(max(tel.node_tensions_N)) if len(tel.node_tensions_N) else 0.0
+    """The tether-load status: ERROR while :func:`overloaded` (the largest node tension exceeds ``breaking_load``,
+    N), else OK."""
+    peak = peak_tension(tel)
     values = {
         "time_s": f"{tel.time_s:.3f}",
         "tension_max_N": f"{peak:.1f}",
@@ -402,7 +416,7 @@ def load_status(tel: Telemetry, breaking_load: float, name: str = "aerostat_node
         "tension_ground_N": f"{tel.tension_ground_N:.1f}",
         "breaking_load_N": f"{breaking_load:.1f}",
     }
-    if peak > breaking_load:
+    if overloaded(tel, breaking_load):
         message = f"tether tension {peak:.0f} N exceeds the breaking load {breaking_load:.0f} N"
         return DiagnosticStatus(ERROR, name, message, values=values)
     return DiagnosticStatus(OK, name, f"tension {peak:.0f} N, {100.0 * peak / breaking_load:.0f}% of breaking load",

@@ -23,6 +23,7 @@ from functools import lru_cache
 from tether_sim.frames import ros_pose_twist
 from tether_sim.messages import BASE_FRAME, MAP_FRAME
 from tether_sim.telemetry import Telemetry
+from tether_sim.winch import WINCH_JOINT
 
 __all__ = ["TELEMETRY_TOPICS", "TelemetryEncoder", "decode_float64", "decode_vector3_stamped", "encode_joint_state"]
 
@@ -190,7 +191,7 @@ def decode_vector3_stamped(data: bytes) -> tuple[int, str, float, float, float] 
     return sec * _NS + nanosec, frame_id, x, y, z
 
 
-_WINCH, _WINCH_LEN = _string("winch")
+_WINCH, _WINCH_LEN = _string(WINCH_JOINT)
 
 
 def _joint_state() -> struct.Struct:

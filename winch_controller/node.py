@@ -25,13 +25,13 @@ from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
 
+from tether_sim.winch import WINCH_JOINT
 from tether_sim.winch_control import DEFAULT_KI, DEFAULT_KP, TensionController
 from tether_sim_ros.parameters import NodeParameter, ParameterSet
 from tether_sim_ros.qos import OUTPUT_QOS
 from tether_sim_ros.runner import run_node
 
 NAME = "winch_controller"
-JOINT = "winch"
 PHYSICS = ("winch",)
 
 PARAMETERS = (
@@ -83,9 +83,9 @@ class WinchController(Node):
             self._timer = self.create_timer(1.0 / self.settings["rate"], self._on_tick)
 
     def _on_state(self, msg: JointState) -> None:
-        if JOINT not in msg.name:
+        if WINCH_JOINT not in msg.name:
             return
-        index = list(msg.name).index(JOINT)
+        index = list(msg.name).index(WINCH_JOINT)
         tension = msg.effort[index] if len(msg.effort) > index else math.nan
         stamp = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
         if not math.isfinite(tension):
