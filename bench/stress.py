@@ -130,7 +130,7 @@ def run_part(spec: Path, config: Path, out: Path, jobs: int, scheduler: str | No
 
 def table(results: dict[str, dict[str, dict[str, Any]]]) -> str:
     head = ("| configuration | part | runs | solver failures | non-finite | ground strikes | lowest hull altitude (m) "
-            "| lowest hull clearance (m) | worst Newton iterations per step | subdivisions (all / worst run) "
+            "| lowest hull clearance (m) | Newton iterations per step (worst run's mean) | subdivisions (all / worst run) "
             "| wall time (s) |\n|---|---|---|---|---|---|---|---|---|---|---|\n")
     lines = []
     for config, parts in results.items():
