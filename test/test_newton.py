@@ -13,9 +13,10 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from banded_reference import banded_lu, banded_lu_solve
 
 from tether_sim.cable import BANDS, CableProperties, Environment, OldLevel, banded_jacobian, dense_from_banded
-from tether_sim.newton import banded_lu, banded_lu_solve, box_factor_size, box_lu, box_lu_solve
+from tether_sim.newton import box_factor_size, box_lu, box_lu_solve
 from tether_sim.params import load_params
 
 

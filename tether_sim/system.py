@@ -444,12 +444,6 @@ class CoupledSystem:
         """Typical size of each unknown of :attr:`state_vector` (m/s, rad, strain x 1e-3; hull SI units)."""
         return 1.0 / self._update_scale
 
-    # -- inputs at a level --------------------------------------------------------------------
-    def _hull_inputs(self, X: Array, t: float) -> tuple[Array, float]:
-        wx, wz = self.wind.velocity(np.array([X[0]]), np.array([X[1]]), t)
-        rho = float(air_density(self.params.atmosphere, X[1]))
-        return np.array([float(wx[0]), float(wz[0])]), rho
-
     # -- stepping -----------------------------------------------------------------------------
     @property
     def length(self) -> float:
