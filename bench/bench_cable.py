@@ -20,10 +20,11 @@ from pathlib import Path
 
 import numpy as np
 
-from tether_sim.cable import CableProperties, Tether, uniform_wind
+from tether_sim.cable import CableProperties, uniform_wind
 from tether_sim.params import load_params
 from tether_sim.scenarios import PrescribedMotion
 from tether_sim.statics import static_between
+from tether_sim.tether import Tether
 
 
 def time_run(nodes: int, duration: float) -> dict[str, float]:

@@ -14,7 +14,6 @@ from tether_sim.cable import (
     CableProperties,
     Environment,
     OldLevel,
-    Tether,
     banded_jacobian,
     dense_from_banded,
     residual,
@@ -23,6 +22,7 @@ from tether_sim.cable import (
 from tether_sim.params import load_params
 from tether_sim.scenarios import PrescribedMotion, run_prescribed_motion
 from tether_sim.statics import static_between
+from tether_sim.tether import Tether
 
 # a straight taut tether with neither weight nor drag: the textbook string (horizontal through the anchor,
 # so in space: no ground)

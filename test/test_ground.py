@@ -21,7 +21,6 @@ from tether_sim.cable import (
     CableProperties,
     Environment,
     OldLevel,
-    Tether,
     _terms,
     banded_jacobian,
     dense_from_banded,
@@ -32,6 +31,7 @@ from tether_sim.cable import (
 from tether_sim.params import ParameterError, load_params
 from tether_sim.simulation import Simulation
 from tether_sim.statics import static_between, touchdown_catenary
+from tether_sim.tether import Tether
 
 CALM = {"tether.drag_normal": 0.0, "tether.drag_tangential": 0.0, "atmosphere.model": "fixed"}
 TOP = (920.0, 185.0)  # a low top: 584 m of the 980 m tether lie on the ground, H = 977 N (>> T_f = 10 N)

@@ -7,9 +7,10 @@ import math
 import numpy as np
 import pytest
 
-from tether_sim.cable import CableProperties, Tether, constitutive, uniform_wind
+from tether_sim.cable import CableProperties, constitutive, uniform_wind
 from tether_sim.params import load_params
 from tether_sim.statics import StaticsError, elastic_catenary, static_between, static_from_top
+from tether_sim.tether import Tether
 
 CALM_NO_DRAG = {"tether.drag_normal": 0.0, "tether.drag_tangential": 0.0}
 

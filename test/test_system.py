@@ -279,15 +279,16 @@ def test_telemetry_is_the_helpers_numbers_to_round_off() -> None:
 
 def _step_as_before(system: CoupledSystem, dt: float) -> None:
     """A step as CoupledSystem.step took it through the Python layers (wrappers, closure, subdivision)."""
-    from tether_sim.cable import node_positions
+    from tether_sim.cable import drift_correction_into, node_positions
     from tether_sim.hull import confluence_point
     from tether_sim.step import advance_subdivided
 
     cp, _ = confluence_point(system.X, system.model)
     x, z = node_positions(system.Y, system.props)
-    system.top_gap = cp - np.array([x[-1], z[-1]])
-    system.top_gap_max = max(system.top_gap_max, float(np.hypot(*system.top_gap)))
-    correction = system.top_gap / system.sim.position_correction_time
+    gap, correction = np.array([0.0, 0.0, system.top_gap_max]), np.zeros(2)
+    drift_correction_into(float(cp[0]), float(cp[1]), float(x[-1]), float(z[-1]),
+                          system.sim.position_correction_time, gap, correction)
+    system.top_gap, system.top_gap_max = gap[:2], float(gap[2])
     kernel = system.wind.kernel()
 
     def leaf(t_old: float, t_new: float) -> None:

@@ -25,7 +25,6 @@ from tether_sim.cable import (
     CableProperties,
     Environment,
     OldLevel,
-    Tether,
     banded_jacobian,
     dense_from_banded,
     residual,
@@ -35,6 +34,7 @@ from tether_sim.cable import (
 from tether_sim.params import load_params
 from tether_sim.simulation import Simulation
 from tether_sim.statics import static_between
+from tether_sim.tether import Tether
 from tether_sim.winch import LIMIT_REACHED_M, Winch, WinchProfile
 
 # --------------------------------------------------------------------------------------------

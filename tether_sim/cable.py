@@ -58,9 +58,7 @@ slower than quadratic convergence when the wind varies in space.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
@@ -69,10 +67,6 @@ from .atmosphere import atmosphere_constants, density_at
 from .jit import compiled, inlined
 from .params import AtmosphereParams, Params
 from .wind import SteadyWind, WindKernel, winds_into
-
-if TYPE_CHECKING:
-    from .step import StepSolver
-    from .wind import WindModel
 
 Array = NDArray[np.float64]
 
@@ -378,6 +372,21 @@ def positions_into(Y: Array, ds: float, x: Array, z: Array) -> None:
         x[j] = x[j - 1] + half * (dx_prev + dx)
         z[j] = z[j - 1] + half * (dz_prev + dz)
         dx_prev, dz_prev = dx, dz
+
+
+@compiled
+def drift_correction_into(target_x: float, target_z: float, top_x: float, top_z: float, correction_time: float,
+                          gap: Array, correction: Array) -> None:
+    """The top's drift correction: node positions are integrated from the anchor, so the integrated top
+    drifts slowly from the point it follows at ``(target_x, target_z)`` (m, ground frame); its velocity is
+    corrected by ``gap / correction_time`` (m/s, ``sim.position_correction_time`` in s).
+
+    ``gap`` (3,): the gap (x, z) (m) from the top node at ``(top_x, top_z)`` to the target, and the largest
+    gap's length so far (m, updated); ``correction`` (2,): the velocity correction (m/s, ground frame).
+    """
+    gap[0], gap[1] = target_x - top_x, target_z - top_z
+    gap[2] = max(gap[2], math.hypot(gap[0], gap[1]))
+    correction[0], correction[1] = gap[0] / correction_time, gap[1] / correction_time
 
 
 @compiled
@@ -948,137 +957,3 @@ def end_forces(Y: Array, props: CableProperties) -> tuple[Array, Array]:
     top = -T_top * np.array([math.cos(Y[-1, PHI]), math.sin(Y[-1, PHI])])
     anchor = T_anchor * np.array([math.cos(Y[0, PHI]), math.sin(Y[0, PHI])])
     return top, anchor
-
-
-# --------------------------------------------------------------------------------------------
-# The tether: state, step, subdivision
-# --------------------------------------------------------------------------------------------
-
-
-class Tether:
-    """The dynamic tether: owns its state ``Y`` (N x 4) and advances it by the box method.
-
-    The anchor is pinned at the origin. The top follows a point whose ground-frame velocity is
-    prescribed; because node positions are integrated, not solved for, the integrated top slowly
-    drifts from that point, so when the point's position is also given the top velocity is
-    corrected by ``gap / sim.position_correction_time`` (the gap of the previous level). The gap
-    is measured and kept in :attr:`top_gap`. ``wind``: a :class:`~tether_sim.wind.WindModel`
-    (default: calm air). The step is :func:`tether_sim.step.implicit_step`, compiled.
-    """
-
-    def __init__(
-        self,
-        Y0: Array,
-        params: Params,
-        wind: WindModel | None = None,
-        time: float = 0.0,
-        props: CableProperties | None = None,
-    ) -> None:
-        # step.py assembles the step from this module's box rows, so it imports cable: import it here
-        from .step import StepSolver
-
-        self.props = props if props is not None else CableProperties.from_params(params)
-        if Y0.shape != (self.props.nodes, 4):
-            raise ValueError(f"state shape {Y0.shape}: expected ({self.props.nodes}, 4)")
-        if not np.all(np.isfinite(Y0)):
-            raise ValueError("initial tether state contains non-finite values")
-        self.sim = params.sim
-        self.wind = wind if wind is not None else SteadyWind(0.0, 0.0)
-        self._state = np.array(Y0, dtype=float).ravel()  # the flat level the compiled step advances
-        self.time = float(time)
-        self.top_gap = np.zeros(2)
-        self._solver = StepSolver(self.props, self.sim.theta, self.sim.newton_tolerance,
-                                  self.sim.newton_max_iterations)
-        self.stats = self._solver.stats
-        self._velocity = np.zeros(2)
-
-    @property
-    def state(self) -> Array:
-        """The flat level ``[Y_0 .. Y_{N-1}]`` the compiled step advances (a view)."""
-        return self._state
-
-    @property
-    def solver(self) -> StepSolver:
-        """The step's work space and predictor history (:class:`tether_sim.step.StepSolver`)."""
-        return self._solver
-
-    @property
-    def Y(self) -> Array:
-        """The state (N x 4, a view: changing it changes the tether)."""
-        return self._state.reshape(-1, 4)
-
-    @Y.setter
-    def Y(self, value: Array) -> None:
-        self._state[:] = np.asarray(value, dtype=float).ravel()
-
-    # -- observation ---------------------------------------------------------------------
-    @property
-    def length(self) -> float:
-        """Deployed unstretched length (m): ``props.length`` until a winch reels it (:meth:`step`'s ``reel``)."""
-        return self._solver.length
-
-    def positions(self) -> tuple[Array, Array]:
-        """Node positions (m, ground frame)."""
-        x, z = np.empty(self.props.nodes), np.empty(self.props.nodes)
-        positions_into(np.ascontiguousarray(self.Y), self._solver.spec.cable[C_DS], x, z)
-        return x, z
-
-    def tensions(self) -> Array:
-        """Tension at every node (N), anchor first."""
-        return tension(self.Y[:, EPS], self.props)
-
-    def top_force_on_body(self) -> Array:
-        """Force (N, ground frame) the tether exerts on the body at its top: -T t_top."""
-        return end_forces(self.Y, self.props)[0]
-
-    def anchor_force_on_ground(self) -> Array:
-        """Force (N, ground frame) the tether exerts on the anchor/winch: +T t_anchor."""
-        return end_forces(self.Y, self.props)[1]
-
-    def set_top_velocity(self, velocity: Array) -> None:
-        """Give the top node a ground-frame velocity now (start a prescribed motion without a jump)."""
-        self.Y[-1, :2] = 0.0
-        self.Y[-1, :2] = -top_velocity_rows(self.Y[-1], np.asarray(velocity, float))
-
-    # -- stepping ------------------------------------------------------------------------
-    def step(
-        self,
-        dt: float,
-        top_velocity: Callable[[float], Array],
-        top_target: Callable[[float], Array] | None = None,
-        reel: tuple[float, float] | None = None,
-    ) -> None:
-        """Advance by ``dt`` (s).
-
-        ``top_velocity(t)`` is the ground-frame velocity (m/s) of the point the top follows;
-        ``top_target(t)`` (optional) its position (m, ground frame) for the drift correction.
-        ``reel``: a winch's deployed length (m) and reel speed (m/s) at the end of the step, the speed
-        linear in time over it (None: the length stays; docs/model.md §1.5).
-        Raises :class:`CableSolverError` if the step fails after ``sim.max_subdivisions`` halvings;
-        the state is then unchanged.
-        """
-        from .step import StepFailureError, advance_subdivided
-
-        t_new = self.time + dt
-        segment = self._solver.reel_segment(self.time, t_new, reel)  # each leaf's advance sets its constants
-        correction = np.zeros(2)
-        if top_target is not None:
-            x, z = self.positions()
-            self.top_gap = np.asarray(top_target(self.time), float) - np.array([x[-1], z[-1]])
-            correction = self.top_gap / self.sim.position_correction_time
-        kernel = self.wind.kernel()
-        saved = (self._state.copy(), self.time, self._solver.saved_history())
-
-        def leaf(t_old: float, t_end: float) -> None:
-            self._velocity[:] = np.asarray(top_velocity(t_end), float) + correction
-            self._solver.advance(self._state, t_old, t_end, self._velocity, kernel, segment)
-            self.time = t_end
-
-        try:
-            advance_subdivided(leaf, self.time, t_new, self.sim.max_subdivisions, self.stats)
-        except StepFailureError as failure:
-            self._state[:], self.time = saved[0], saved[1]
-            self._solver.restore_history(saved[2])
-            node = min(failure.index // 4, self.props.nodes - 1)
-            raise CableSolverError("box-scheme Newton iteration did not converge", failure.time_s, node) from None
-        self.stats.steps += 1

@@ -20,8 +20,8 @@ from .cable import (
     C_SLACK,
     EPS,
     CableProperties,
-    Tether,
     constitutive_at,
+    drift_correction_into,
     grounded_length,
     positions_into,
     uniform_wind,
@@ -30,6 +30,7 @@ from .jit import compiled
 from .params import Params
 from .statics import StaticShape, static_between
 from .step import SolverSpec, advance_level
+from .tether import Tether
 from .wind import WindKernel
 
 Array = NDArray[np.float64]
@@ -113,12 +114,13 @@ def _take_samples(t_previous: float, previous: Array, t_now: float, now: Array, 
 @compiled
 def _run_motion(spec: SolverSpec, work: tuple, history: tuple, state: Array, time: Array, step_ends: Array,
                 first: int, last: int, motion: Array, origin: Array, correction_time: float, wind: WindKernel,
-                x: Array, z: Array, velocity: Array, previous: Array, now: Array, sample_times: Array,
-                next_sample: NDArray[np.int64], samples: Array, iterations: NDArray[np.int64],
+                x: Array, z: Array, velocity: Array, gap: Array, correction: Array, previous: Array, now: Array,
+                sample_times: Array, next_sample: NDArray[np.int64], samples: Array, iterations: NDArray[np.int64],
                 same_wind: bool) -> int:
     """Steps ``first .. last - 1`` of a prescribed-motion run, sampling as they go; returns the step reached.
 
-    Each step: the drift correction from the gap at the old level (as :meth:`Tether.step` does),
+    Each step: the drift correction from the gap at the old level (:func:`tether_sim.cable.drift_correction_into`,
+    as :meth:`~tether_sim.tether.Tether.step` does; ``gap`` (3,) and ``correction`` (2,) its scratch),
     :func:`tether_sim.step.advance_level`, then :func:`_take_samples`. A step that does not
     converge is returned (its index) for the caller to subdivide.
     """
@@ -129,10 +131,9 @@ def _run_motion(spec: SolverSpec, work: tuple, history: tuple, state: Array, tim
         t_old, t_new = time[0], step_ends[k]
         top = Y.shape[0] - 1
         dx, dz, _, _ = motion_at(axis, motion[1], motion[2], t_old)
-        correction_x = (origin[0] + dx - x[top]) / correction_time
-        correction_z = (origin[1] + dz - z[top]) / correction_time
+        drift_correction_into(origin[0] + dx, origin[1] + dz, x[top], z[top], correction_time, gap, correction)
         _, _, vx, vz = motion_at(axis, motion[1], motion[2], t_new)
-        velocity[0], velocity[1] = vx + correction_x, vz + correction_z
+        velocity[0], velocity[1] = vx + correction[0], vz + correction[1]
         converged, taken, _ = advance_level(spec, work, history, state, t_old, t_new, velocity, wind,
                                               same_wind or k > first)
         iterations[0] += taken
@@ -207,7 +208,7 @@ def run_prescribed_motion(
     """Start from the static shape and move the top point; sample tensions every 0.01 s.
 
     The tether's top follows the prescribed velocity (with the drift correction towards the
-    prescribed position, see :class:`~tether_sim.cable.Tether`); the top node starts with the
+    prescribed position, see :class:`~tether_sim.tether.Tether`); the top node starts with the
     motion's velocity at t = 0, so the integrated position carries no half-step offset.
     Between steps the sampled tensions are interpolated linearly in time.
     """
@@ -237,6 +238,7 @@ def run_prescribed_motion(
     solver = tether.solver
     kernel = wind.kernel()
     x, z, velocity = np.empty(props.nodes), np.empty(props.nodes), np.empty(2)
+    gap, correction = np.zeros(3), np.zeros(2)  # the drift correction's (cable.drift_correction_into)
     previous, now = np.empty(4), np.empty(4)
     time_now = np.array([tether.time])
     next_sample = np.zeros(1, dtype=np.int64)
@@ -250,8 +252,8 @@ def run_prescribed_motion(
         last = min(k + PROGRESS_STEPS, n_steps)
         reached = _run_motion(
             solver.spec, solver.work, solver.history, state, time_now, step_ends, k, last, motion_array, origin,
-            params.sim.position_correction_time, kernel, x, z, velocity, previous, now, sample_times, next_sample,
-            samples, iterations, solver.same_wind(kernel),
+            params.sim.position_correction_time, kernel, x, z, velocity, gap, correction, previous, now, sample_times,
+            next_sample, samples, iterations, solver.same_wind(kernel),
         )
         tether.stats.steps += reached - k
         tether.time = float(time_now[0])

@@ -50,6 +50,7 @@ from .cable import (
     CableProperties,
     _constitutive_into,
     constitutive_at,
+    drift_correction_into,
     grounded_length,
     positions_into,
 )
@@ -137,6 +138,18 @@ def record_level_into(state: Array, n_cable: int, c: Array, h: Array, t: float, 
 
 
 @compiled
+def _drift_into(state: Array, n_cable: int, c: Array, h: Array, correction_time: float, x: Array, z: Array,
+                gap: Array, correction: Array) -> None:
+    """The drift correction of the level ``state = [Y, X]``: the integrated top node follows the hull's
+    confluence point (:func:`tether_sim.cable.drift_correction_into`; ``x``, ``z`` (N,) scratch)."""
+    Y = state[:n_cable].reshape((n_cable // 4, 4))
+    positions_into(Y, c[C_DS], x, z)
+    top = Y.shape[0] - 1
+    ct_x, ct_z, _, _ = confluence_point_at(h, state[n_cable:])
+    drift_correction_into(ct_x, ct_z, x[top], z[top], correction_time, gap, correction)
+
+
+@compiled
 def _run_recorded(spec: SolverSpec, work: tuple, history: tuple, state: Array, time: Array, step_ends: Array,
                   first: int, last: int, correction_time: float, wind: WindKernel, x: Array, z: Array,
                   correction: Array, gap: Array, rows: Array, row_offset: int, stop_below_anchor: bool,
@@ -157,13 +170,7 @@ def _run_recorded(spec: SolverSpec, work: tuple, history: tuple, state: Array, t
     c, h = spec.cable, spec.hull
     for k in range(first, last):
         t_old, t_new = time[0], step_ends[k]
-        Y = state[:n_cable].reshape((n_cable // 4, 4))
-        positions_into(Y, c[C_DS], x, z)
-        top = Y.shape[0] - 1
-        ct_x, ct_z, _, _ = confluence_point_at(h, state[n_cable:])
-        gap[0], gap[1] = ct_x - x[top], ct_z - z[top]
-        gap[2] = max(gap[2], math.hypot(gap[0], gap[1]))
-        correction[0], correction[1] = gap[0] / correction_time, gap[1] / correction_time
+        _drift_into(state, n_cable, c, h, correction_time, x, z, gap, correction)
         saved = reel_state(c)
         if reel_lengths.size > 0:
             reel_to(c, reel_lengths[k], reel_speeds[k])
@@ -497,17 +504,18 @@ class CoupledSystem:
 
     def _drift_correction(self) -> Array:
         """Measure the gap (m) between the confluence point and the integrated top node (:attr:`top_gap`,
-        its largest :attr:`top_gap_max`); the top's velocity correction ``gap / sim.position_correction_time``
-        (m/s)."""
-        X = self._state[self._n_cable :]
-        ct_x, ct_z, _, _ = confluence_point_at(self._hull_constants, X)
+        its largest :attr:`top_gap_max`); the top's velocity correction (m/s,
+        :func:`tether_sim.cable.drift_correction_into`)."""
+        # the compiled pieces called one by one, as the Python layers call them (in one compiled function
+        # their inlined arithmetic may contract differently under fast-math: tether_sim.jit.FAST_MATH)
+        ct_x, ct_z, _, _ = confluence_point_at(self._hull_constants, self._state[self._n_cable :])
         x, z = self._positions_x, self._positions_z
         positions_into(self.Y, self._cable_constants[C_DS], x, z)
-        gap_x, gap_z = ct_x - float(x[-1]), ct_z - float(z[-1])
-        self.top_gap = np.array((gap_x, gap_z))
-        # np.hypot (C's hypot), not math.hypot, whose own algorithm can differ in the last bit
-        self.top_gap_max = max(self.top_gap_max, float(np.hypot(gap_x, gap_z)))
-        return self.top_gap / self.sim.position_correction_time
+        gap, correction = np.array([*self.top_gap, self.top_gap_max]), np.zeros(2)
+        drift_correction_into(ct_x, ct_z, float(x[-1]), float(z[-1]), self.sim.position_correction_time, gap,
+                              correction)
+        self.top_gap, self.top_gap_max = gap[:2].copy(), float(gap[2])
+        return correction
 
     def _subdivide(self, failure: StepFailureError, t_old: float, t_new: float, correction: Array,
                    kernel: WindKernel, reel: ReelSegment | None = None) -> None:

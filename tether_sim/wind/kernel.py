@@ -16,16 +16,13 @@ from __future__ import annotations
 import math
 from abc import ABC, abstractmethod
 from collections.abc import Sequence
-from typing import TYPE_CHECKING, NamedTuple
+from typing import NamedTuple, Protocol
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..jit import compiled
-
-if TYPE_CHECKING:
-    from .field import FrozenTurbulence
-    from .gusts import MeanWind, OneCosineGust
+from . import limits
 
 __all__ = [
     "SampledWind",
@@ -93,13 +90,53 @@ class WindKernel(NamedTuple):
 _EMPTY = np.zeros(0)
 
 
+# What kernel_of reads of the model pieces (tether_sim.wind.gusts.MeanWind, .OneCosineGust,
+# tether_sim.wind.field.FrozenTurbulence, tether_sim.wind.spectra.TurbulenceSeries): the modules that
+# define them build their kernels here, so this module names only the attributes it reads.
+class MeanProfile(Protocol):
+    """A mean wind profile (:class:`tether_sim.wind.MeanWind`)."""
+
+    profile: str  # 'uniform' or the power law
+    speed: float  # m/s
+    exponent: float  # -
+    reference_height: float  # m
+    minimum_height: float  # m
+
+
+class GustPulse(Protocol):
+    """A one-cosine gust (:class:`tether_sim.wind.OneCosineGust`)."""
+
+    peak_speed: float  # m/s
+    length: float  # m
+    onset_time: float  # s
+    reference_x: float  # m
+    convection_speed: float  # m/s
+
+
+class PeriodicSeries(Protocol):
+    """A periodic sampled series (:class:`tether_sim.wind.TurbulenceSeries`)."""
+
+    _wrapped: FloatArray  # one period of samples + the first again, m/s
+    sample_spacing: float  # s
+    period: float  # s
+
+
+class FrozenField(Protocol):
+    """Frozen turbulence (:class:`tether_sim.wind.FrozenTurbulence`)."""
+
+    vertical: PeriodicSeries
+    longitudinal: PeriodicSeries | None
+    convection_speed: float  # m/s
+    reference_x: float  # m
+
+
 def kernel_of(
-    mean: MeanWind | None = None,
+    mean: MeanProfile | None = None,
     *,
     mean_offset: float = 0.0,
     convection_speed: float | None = None,
-    gusts: Sequence[OneCosineGust] = (),
-    turbulence: FrozenTurbulence | None = None,
+    gusts: Sequence[GustPulse] = (),
+    turbulence: FrozenField | None = None,
     record: tuple[FloatArray, FloatArray, FloatArray, float] | None = None,
     tether: int = 0,
     tether_constant: tuple[float, float] = (0.0, 0.0),
@@ -348,14 +385,10 @@ class SampledWind(ABC):
 
     def velocity(self, x: ArrayLike, z: ArrayLike, t: float) -> tuple[FloatArray, FloatArray]:
         """The wind (W_x, W_z) (m/s, ground frame) at points (x, z) (m, broadcastable) at time ``t`` (s)."""
-        from . import limits
-
         x_array, z_array = limits.points(x, z)
         return sample_wind(self.kernel(), x_array, z_array, limits.time(t), on_tether=False)
 
     def velocity_on_tether(self, x: ArrayLike, z: ArrayLike, t: float) -> tuple[FloatArray, FloatArray]:
         """The wind (m/s) the tether nodes at (x, z) (m) see at ``t`` (s) (the model's ``tether`` rule)."""
-        from . import limits
-
         x_array, z_array = limits.points(x, z)
         return sample_wind(self.kernel(), x_array, z_array, limits.time(t), on_tether=True)
