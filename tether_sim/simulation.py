@@ -34,12 +34,18 @@ from .messages import ERROR, OK, WARN, DiagnosticStatus, NonFiniteError, check_t
 from .params import Params
 from .system import (
     RECORD_COLUMNS,
+    ROW_GROUNDED_LENGTH,
+    ROW_LOWEST_NODE,
+    ROW_TIME,
     RUN_CONVERGED,
     RUN_HULL_STRUCK,
     CoupledSolverError,
     CoupledSystem,
     TrimState,
     solve_trim,
+)
+from .system import (
+    ROW_HULL_CLEARANCE as _HULL_CLEARANCE,  # the name Simulation.run reads rows by
 )
 from .telemetry import Telemetry
 from .winch import CommandResult, Winch, WinchProfile, winch_motions
@@ -91,9 +97,6 @@ ground (:func:`tether_sim.hull.hull_lowest_point_at`: zero or less ends the run,
 PROGRESS_STEPS = 2000
 """Steps a recorded run takes in compiled code between two progress reports."""
 
-_LOWEST = RECORD_COLUMNS.index("lowest_node_m")
-_GROUNDED = RECORD_COLUMNS.index("grounded_length_m")
-_HULL_CLEARANCE = RECORD_COLUMNS.index("hull_clearance_m")
 
 
 class GroundClearanceError(RuntimeError):
@@ -291,13 +294,13 @@ class Simulation:
         system.step(dt, row, reel=(motion.length_m, motion.speed_mps) if moving else None)
         winch.accept(motion)
         # one level: the ground policy on its scalars (the batch form costs a dozen numpy calls a step)
-        lowest = float(row[_LOWEST])
-        grounded = float(row[_GROUNDED])
+        lowest = float(row[ROW_LOWEST_NODE])
+        grounded = float(row[ROW_GROUNDED_LENGTH])
         below = lowest < 0.0
         self._book_ground(lowest, system.time - t_old if grounded > 0.0 else 0.0, grounded, grounded,
-                          int(below), -lowest if below else 0.0, float(row[0]), -lowest)
+                          int(below), -lowest if below else 0.0, float(row[ROW_TIME]), -lowest)
         clearance = float(row[_HULL_CLEARANCE])
-        self._book_hull(clearance, float(row[0]))
+        self._book_hull(clearance, float(row[ROW_TIME]))
         if clearance <= 0.0:
             raise HullStrikeError.from_row(row)
 
@@ -449,18 +452,18 @@ class Simulation:
         """The ground policy on recorded levels (``durations``: the steps that ended at them, s): with
         ``contact`` book the time in contact and the grounded length; without a ground count the levels
         below the anchor (``warn``, warned once) or stop (``fail``)."""
-        lowest = rows[:, _LOWEST]
+        lowest = rows[:, ROW_LOWEST_NODE]
         if not lowest.size:
             return
         clearance = rows[:, _HULL_CLEARANCE]
         closest = int(np.argmin(clearance))
-        self._book_hull(float(clearance[closest]), float(rows[closest, 0]), rows[:, 0], clearance)
-        grounded = rows[:, _GROUNDED]
+        self._book_hull(float(clearance[closest]), float(rows[closest, ROW_TIME]), rows[:, ROW_TIME], clearance)
+        grounded = rows[:, ROW_GROUNDED_LENGTH]
         below = np.flatnonzero(lowest < 0.0)
         first = int(below[0]) if below.size else 0
         self._book_ground(float(np.min(lowest)), float(np.sum(durations[grounded > 0.0])), float(np.max(grounded)),
                           float(grounded[-1]), int(below.size), float(-lowest[below].min()) if below.size else 0.0,
-                          float(rows[first, 0]), float(-lowest[first]))
+                          float(rows[first, ROW_TIME]), float(-lowest[first]))
 
     def _book_hull(self, clearance_m: float, time_s: float, times: Array | None = None,
                    clearances: Array | None = None) -> None:

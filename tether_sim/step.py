@@ -505,6 +505,25 @@ def advance_level(spec: SolverSpec, work: tuple, history: tuple, current: Array,
     return converged, iterations, worst
 
 
+@compiled
+def advance_reeled(spec: SolverSpec, work: tuple, history: tuple, current: Array, t_old: float, t_new: float,
+                   velocity: Array, wind: WindKernel, same_wind: bool, reeled: bool, length: float,
+                   speed: float) -> tuple[bool, int, int]:
+    """:func:`advance_level` with the winch: the step ends at deployed ``length`` (m) and reel speed ``speed``
+    (m/s) when ``reeled`` (:func:`reel_to`), else it keeps the length (:func:`hold_length`); a step that
+    fails leaves the winch's constants as they were (:func:`set_reel_state`), as it leaves the level."""
+    saved = reel_state(spec.cable)
+    if reeled:
+        reel_to(spec.cable, length, speed)
+    else:
+        hold_length(spec.cable)
+    converged, iterations, worst = advance_level(spec, work, history, current, t_old, t_new, velocity, wind,
+                                                 same_wind)
+    if not converged:
+        set_reel_state(spec.cable, saved)
+    return converged, iterations, worst
+
+
 class StepSolver:
     """The work space of :func:`implicit_step` for one tether (and hull), and the predictor's history.
 
@@ -577,21 +596,10 @@ class StepSolver:
             return None
         return ReelSegment(float(t_old), self.length, self.reel_speed, float(t_new), float(reel[0]), float(reel[1]))
 
-    def begin_step(self, t_old: float, t_new: float, reel: tuple[float, float] | None) -> ReelSegment | None:
-        """Set the winch's constants for the whole step ``t_old -> t_new`` (s): its :meth:`reel_segment`'s end,
-        or the length kept (:func:`hold_length`); returns the segment, for the halves of a subdivided step."""
-        segment = self.reel_segment(t_old, t_new, reel)
-        if segment is None:
-            hold_length(self.spec.cable)
-        else:
-            self.reel_to(segment.length_new, segment.speed_new)
-        return segment
-
     def set_length(self, length: float, speed: float = 0.0) -> None:
         """A new state at deployed ``length`` (m), reeling at ``speed`` (m/s): both levels' constants (a reset)."""
-        c = self.spec.cable
-        ds = float(length) / (c[C_NODES] - 1.0)
-        c[C_DS], c[C_DS_OLD], c[C_REEL_OLD], c[C_REEL_NEW], c[C_LENGTH] = ds, ds, float(speed), float(speed), length
+        ds = float(length) / (self.spec.cable[C_NODES] - 1.0)
+        set_reel_state(self.spec.cable, (ds, ds, float(speed), float(speed), float(length)))
         self.forget()
 
     def same_wind(self, wind: WindKernel) -> bool:
@@ -617,41 +625,40 @@ class StepSolver:
         contains this one, or None (the length stays). Raises :class:`StepFailureError` (``current`` and
         the reel constants unchanged).
         """
-        snapshot = self.reel_snapshot()
-        if reel is not None:
-            self.reel_to(*reel.at(t_new))
-        else:
-            hold_length(self.spec.cable)
-        converged, iterations, worst = advance_level(
+        length, speed = reel.at(t_new) if reel is not None else (0.0, 0.0)
+        converged, iterations, worst = advance_reeled(
             self.spec, self.work, self.history, current, float(t_old), float(t_new), velocity, wind,
-            self.same_wind(wind),
+            self.same_wind(wind), reel is not None, float(length), float(speed),
         )
         self.stats.newton_iterations += int(iterations)
         if not converged:
-            self.restore_reel(snapshot)
             raise StepFailureError(float(t_new), int(worst))
 
 
 def advance_subdivided(leaf: Callable[[float, float], None], t_old: float, t_new: float, max_subdivisions: int,
-                       stats: StepStats) -> None:
+                       stats: StepStats, failed: StepFailureError | None = None) -> None:
     """Take the step ``t_old -> t_new`` with ``leaf(a, b)``; on :class:`StepFailureError` halve it, recursively.
 
     A step may be halved ``max_subdivisions`` times deep before the failure is passed on; the caller
-    restores its state then. The one subdivision routine of the tether alone and the coupled system.
+    restores its state then. ``failed``: the whole step was already tried and failed so (a caller's own
+    compiled call of it, which changed nothing): go straight to its halves. The one subdivision routine
+    of the tether alone and the coupled system.
     """
 
-    def take(a: float, b: float, depth: int) -> None:
+    def take(a: float, b: float, depth: int, failure: StepFailureError | None) -> None:
         try:
+            if failure is not None:
+                raise failure
             leaf(a, b)
         except StepFailureError:
             if depth >= max_subdivisions:
                 raise
             stats.subdivisions += 1
             middle = 0.5 * (a + b)
-            take(a, middle, depth + 1)
-            take(middle, b, depth + 1)
+            take(a, middle, depth + 1, None)
+            take(middle, b, depth + 1, None)
 
-    take(t_old, t_new, 0)
+    take(t_old, t_new, 0, failed)
 
 
 __all__ = [
@@ -664,6 +671,7 @@ __all__ = [
     "StepSolver",
     "StepStats",
     "advance_level",
+    "advance_reeled",
     "advance_subdivided",
     "hold_length",
     "implicit_step",

@@ -71,12 +71,8 @@ from .step import (
     SolverSpec,
     StepFailureError,
     StepSolver,
-    advance_level,
+    advance_reeled,
     advance_subdivided,
-    hold_length,
-    reel_state,
-    reel_to,
-    set_reel_state,
 )
 from .telemetry import Telemetry
 from .wind import MeanWind, WindField, WindKernel, WindModel
@@ -106,8 +102,23 @@ hull's lowest point above the ground level (m, :func:`tether_sim.hull.hull_lowes
 ``ground.height``; the anchor's level without a ground): zero or less is a ground strike."""
 
 RUN_CONVERGED, RUN_STEP_FAILED, RUN_BELOW_ANCHOR, RUN_HULL_STRUCK = 0, 1, 2, 3
-_LOWEST_NODE = RECORD_COLUMNS.index("lowest_node_m")
-_HULL_CLEARANCE = RECORD_COLUMNS.index("hull_clearance_m")
+# Where each of RECORD_COLUMNS is in a recorded row (its index by name, for compiled code and the readers of rows)
+ROW_TIME = RECORD_COLUMNS.index("t_s")
+ROW_HULL = RECORD_COLUMNS.index("x_m")  # then the other five hull states, in HULL_STATES order
+ROW_TENSION_TOP = RECORD_COLUMNS.index("tension_top_N")
+ROW_TENSION_GROUND = RECORD_COLUMNS.index("tension_ground_N")
+ROW_PHI_TOP = RECORD_COLUMNS.index("phi_top_rad")
+ROW_PHI_GROUND = RECORD_COLUMNS.index("phi_ground_rad")
+ROW_LOWEST_NODE = RECORD_COLUMNS.index("lowest_node_m")
+ROW_TOP_GAP = RECORD_COLUMNS.index("top_gap_m")
+ROW_CONFLUENCE_X = RECORD_COLUMNS.index("confluence_x_m")
+ROW_CONFLUENCE_Z = RECORD_COLUMNS.index("confluence_z_m")
+ROW_GROUNDED_LENGTH = RECORD_COLUMNS.index("grounded_length_m")
+ROW_TETHER_LENGTH = RECORD_COLUMNS.index("tether_length_m")
+ROW_REEL_SPEED = RECORD_COLUMNS.index("reel_speed_mps")
+ROW_HULL_CLEARANCE = RECORD_COLUMNS.index("hull_clearance_m")
+assert RECORD_COLUMNS[ROW_HULL:ROW_HULL + HULL_STATES] == (
+    "x_m", "z_m", "theta_rad", "u_mps", "w_mps", "q_radps")
 
 
 @compiled
@@ -118,23 +129,23 @@ def record_level_into(state: Array, n_cable: int, c: Array, h: Array, t: float, 
     X = state[n_cable:]
     positions_into(Y, c[C_DS], x, z)
     top = Y.shape[0] - 1
-    row[0] = t
+    row[ROW_TIME] = t
     for i in range(HULL_STATES):
-        row[1 + i] = X[i]
-    row[7] = constitutive_at(Y[top, EPS], c[C_EA], c[C_FLOOR], c[C_SLACK])[0]
-    row[8] = constitutive_at(Y[0, EPS], c[C_EA], c[C_FLOOR], c[C_SLACK])[0]
-    row[9], row[10] = Y[top, PHI], Y[0, PHI]
+        row[ROW_HULL + i] = X[i]
+    row[ROW_TENSION_TOP] = constitutive_at(Y[top, EPS], c[C_EA], c[C_FLOOR], c[C_SLACK])[0]
+    row[ROW_TENSION_GROUND] = constitutive_at(Y[0, EPS], c[C_EA], c[C_FLOOR], c[C_SLACK])[0]
+    row[ROW_PHI_TOP], row[ROW_PHI_GROUND] = Y[top, PHI], Y[0, PHI]
     lowest = np.inf
     for j in range(1, top + 1):
         lowest = min(lowest, z[j])
-    row[11] = lowest
+    row[ROW_LOWEST_NODE] = lowest
     ct_x, ct_z, _, _ = confluence_point_at(h, X)
-    row[12] = math.hypot(ct_x - x[top], ct_z - z[top])
-    row[13], row[14] = ct_x, ct_z
-    row[15] = grounded_length(c, z)
-    row[16] = c[C_LENGTH]
-    row[17] = c[C_REEL_NEW]
-    row[18] = hull_lowest_point_at(h, X) - c[C_GROUND_HEIGHT]
+    row[ROW_TOP_GAP] = math.hypot(ct_x - x[top], ct_z - z[top])
+    row[ROW_CONFLUENCE_X], row[ROW_CONFLUENCE_Z] = ct_x, ct_z
+    row[ROW_GROUNDED_LENGTH] = grounded_length(c, z)
+    row[ROW_TETHER_LENGTH] = c[C_LENGTH]
+    row[ROW_REEL_SPEED] = c[C_REEL_NEW]
+    row[ROW_HULL_CLEARANCE] = hull_lowest_point_at(h, X) - c[C_GROUND_HEIGHT]
 
 
 @compiled
@@ -158,9 +169,9 @@ def _run_recorded(spec: SolverSpec, work: tuple, history: tuple, state: Array, t
     """Steps ``first .. last - 1`` (to ``step_ends[k]``), recording level ``k + 1`` in ``rows[k + 1 - row_offset]``.
 
     Each step is :meth:`CoupledSystem.step`'s: the drift correction from the gap at the old level, then
-    :func:`tether_sim.step.advance_level`; with a winch (``reel_lengths``/``reel_speeds`` not empty) the
-    deployed length and reel speed at ``step_ends[k]`` first (:func:`tether_sim.step.reel_to`; a failed
-    step leaves them as they were). Returns ``(next step, status)``: :data:`RUN_CONVERGED`,
+    :func:`tether_sim.step.advance_reeled`, with a winch (``reel_lengths``/``reel_speeds`` not empty) to the
+    deployed length and reel speed at ``step_ends[k]`` (a failed step leaves them as they were). Returns
+    ``(next step, status)``: :data:`RUN_CONVERGED`,
     :data:`RUN_STEP_FAILED` (that step is for the caller to subdivide) or :data:`RUN_BELOW_ANCHOR`
     (the level just recorded has a node below the anchor and ``stop_below_anchor``) or
     :data:`RUN_HULL_STRUCK` (the level just recorded has the hull at or below the ground: the run
@@ -171,23 +182,19 @@ def _run_recorded(spec: SolverSpec, work: tuple, history: tuple, state: Array, t
     for k in range(first, last):
         t_old, t_new = time[0], step_ends[k]
         _drift_into(state, n_cable, c, h, correction_time, x, z, gap, correction)
-        saved = reel_state(c)
-        if reel_lengths.size > 0:
-            reel_to(c, reel_lengths[k], reel_speeds[k])
-        else:
-            hold_length(c)
-        converged, taken, _ = advance_level(spec, work, history, state, t_old, t_new, correction, wind,
-                                              same_wind or k > first)
+        reeled = reel_lengths.size > 0
+        converged, taken, _ = advance_reeled(spec, work, history, state, t_old, t_new, correction, wind,
+                                             same_wind or k > first, reeled, reel_lengths[k] if reeled else 0.0,
+                                             reel_speeds[k] if reeled else 0.0)
         iterations[0] += taken
         if not converged:
-            set_reel_state(c, saved)  # as before the step
             return k, RUN_STEP_FAILED
         time[0] = t_new
         row = rows[k + 1 - row_offset]
         record_level_into(state, n_cable, c, h, t_new, x, z, row)
-        if row[_HULL_CLEARANCE] <= 0.0:
+        if row[ROW_HULL_CLEARANCE] <= 0.0:
             return k + 1, RUN_HULL_STRUCK
-        if stop_below_anchor and row[_LOWEST_NODE] < 0.0:
+        if stop_below_anchor and row[ROW_LOWEST_NODE] < 0.0:
             return k + 1, RUN_BELOW_ANCHOR
     return last, RUN_CONVERGED
 
@@ -474,7 +481,7 @@ class CoupledSystem:
         ``reel``: the winch's deployed length (m) and reel speed (m/s) at the end of the step (None: the
         length stays); between the two ends the speed is linear in time (:class:`~tether_sim.step.ReelSegment`).
 
-        The step itself is :func:`tether_sim.step.advance_level` (compiled), called here directly; only
+        The step itself is :func:`tether_sim.step.advance_reeled` (compiled), called here directly; only
         a step that does not converge at once goes through the Python subdivision
         (:func:`tether_sim.step.advance_subdivided`, on its halves). Raises :class:`CoupledSolverError`;
         the state is then unchanged.
@@ -486,17 +493,16 @@ class CoupledSystem:
         kernel = self.wind.kernel()
         solver = self._solver
         t_old, t_new = self.time, self.time + dt
-        snapshot = solver.reel_snapshot()
-        segment = solver.begin_step(t_old, t_new, reel)
-        converged, iterations, worst = advance_level(
+        segment = solver.reel_segment(t_old, t_new, reel)
+        length, speed = (segment.length_new, segment.speed_new) if segment is not None else (0.0, 0.0)
+        converged, iterations, worst = advance_reeled(
             solver.spec, solver.work, solver.history, self._state, t_old, t_new, correction, kernel,
-            solver.same_wind(kernel),
+            solver.same_wind(kernel), segment is not None, length, speed,
         )
         self.stats.newton_iterations += int(iterations)
         if converged:
             self.time = t_new
-        else:  # nothing changed (advance_level's contract): what advance_subdivided does after a failed leaf
-            solver.restore_reel(snapshot)
+        else:  # nothing changed (advance_reeled's contract): the halves, through advance_subdivided
             self._subdivide(StepFailureError(t_new, int(worst)), t_old, t_new, correction, kernel, segment)
         self.stats.steps += 1
         if row is not None:
@@ -528,12 +534,7 @@ class CoupledSystem:
             self.time = b
 
         try:
-            if self.sim.max_subdivisions < 1:
-                raise failure
-            self.stats.subdivisions += 1
-            middle = 0.5 * (t_old + t_new)
-            advance_subdivided(leaf, t_old, middle, self.sim.max_subdivisions - 1, self.stats)
-            advance_subdivided(leaf, middle, t_new, self.sim.max_subdivisions - 1, self.stats)
+            advance_subdivided(leaf, t_old, t_new, self.sim.max_subdivisions, self.stats, failed=failure)
         except StepFailureError as failed:
             self._state[:], self.time = saved[0], saved[1]
             self._solver.restore_history(saved[2])
@@ -602,9 +603,9 @@ class CoupledSystem:
             k += 1
             first = k
             status = RUN_CONVERGED
-            if rows[k - row_offset, _HULL_CLEARANCE] <= 0.0:
+            if rows[k - row_offset, ROW_HULL_CLEARANCE] <= 0.0:
                 return k, RUN_HULL_STRUCK
-            if stop_below_anchor and rows[k - row_offset, _LOWEST_NODE] < 0.0:
+            if stop_below_anchor and rows[k - row_offset, ROW_LOWEST_NODE] < 0.0:
                 return k, RUN_BELOW_ANCHOR
         return k, status
 
