@@ -31,11 +31,9 @@ from tether_sim.system import RECORD_COLUMNS, CoupledSystem
 
 
 @numba.njit
-def _evaluate(reps, z, Y_old, X_old, velocity, c, atmosphere, h, wind, old_rows, f_old, terms, nodes, hull_inputs,
-              f_new, point, R):
+def _evaluate(reps, spec, work, Y_old, X_old, velocity, wind):
     for _ in range(reps):
-        step._evaluate(True, z, Y_old, X_old, 5.1, 0.1, velocity, c, atmosphere, h, wind, 0.52, old_rows, f_old,
-                       terms, nodes, hull_inputs, f_new, point, R)
+        step._evaluate(spec, work, work.level, Y_old, X_old, 5.1, 0.1, velocity, wind, work.residual)
 
 
 @numba.njit
@@ -52,9 +50,9 @@ def _node_terms(reps, Y, c, nodes, terms):
 
 
 @numba.njit
-def _jacobian(reps, z, Y_old, c, h, terms, hull_inputs, ab, js, jf, jw, jp, jv):
+def _jacobian(reps, spec, work, Y_old):
     for _ in range(reps):
-        step._jacobian(True, z, Y_old, 0.1, 0.52, c, h, terms, hull_inputs, ab, 7, 7, js, jf, jw, jp, jv)
+        step._jacobian(spec, work, work.level, Y_old, 0.1)
 
 
 @numba.njit
@@ -81,14 +79,15 @@ def main() -> None:
         system.step()
     solver = system.solver
     spec, wind = solver.spec, system.wind.kernel()
-    (z, _, R, _, _, _, _, ab, pivots, terms, nodes, old_rows, _, f_old, f_new, hull_inputs, js, jf, jw, jp, jv,
-     point, factors, *_) = solver.work
+    work = solver.work
+    z, R, ab, pivots, terms, nodes, factors = work.level, work.residual, work.jacobian, work.pivots, work.terms, \
+        work.nodes, work.factors
     n_cable = 4 * args.nodes
     current = system.state_vector
     Y_old, X_old = current[:n_cable].reshape(-1, 4).copy(), current[n_cable:].copy()
     z[:] = current
     velocity = np.zeros(2)
-    c, atmosphere, h = spec.cable, spec.atmosphere, spec.hull
+    c, atmosphere = spec.cable, spec.atmosphere
     parts: dict[str, float] = {}
 
     def timed(name: str, loop, *loop_args) -> None:  # type: ignore[no-untyped-def]
@@ -97,11 +96,10 @@ def main() -> None:
         loop(args.repeat, *loop_args)
         parts[name] = 1e6 * (time.perf_counter() - start) / args.repeat
 
-    timed("residual (one evaluation)", _evaluate, z, Y_old, X_old, velocity, c, atmosphere, h, wind, old_rows,
-          f_old, terms, nodes, hull_inputs, f_new, point, R)
+    timed("residual (one evaluation)", _evaluate, spec, work, Y_old, X_old, velocity, wind)
     timed("  positions, wind and density at the nodes", _environment, Y_old, c, atmosphere, wind, nodes)
     timed("  node terms (tension law, weight, drag)", _node_terms, Y_old, c, nodes, terms)
-    timed("Jacobian assembly", _jacobian, z, Y_old, c, h, terms, hull_inputs, ab, js, jf, jw, jp, jv)
+    timed("Jacobian assembly", _jacobian, spec, work, Y_old)
     timed("block LU with partial pivoting (newton.box_lu)", _factor, ab, pivots, factors)
     timed("LU solve", _solve, pivots, factors, R.copy())
     n = 3000

@@ -158,8 +158,7 @@ def test_box_lu_on_the_coupled_steps_own_jacobian():
     system = CoupledSystem.at_trim(load_params(overrides={"tether.nodes": 11}), kind="turbulence")
     for _ in range(3):
         system.step()
-    work = system.solver.work
-    ab = work[7]  # the Jacobian of the last factorisation, as assembled (box_lu only reads it)
+    ab = system.solver.work.jacobian  # the Jacobian of the last factorisation, as assembled (box_lu only reads it)
     kl, ku = COUPLED_BANDS
     dense = dense_from_banded(ab, COUPLED_BANDS)
     b = np.random.default_rng(5).normal(size=dense.shape[0])

@@ -29,7 +29,7 @@ from .cable import (
 from .jit import compiled
 from .params import Params
 from .statics import StaticShape, static_between
-from .step import SolverSpec, advance_level
+from .step import SolverSpec, StepWork, advance_level
 from .tether import Tether
 from .wind import WindKernel
 
@@ -112,7 +112,7 @@ def _take_samples(t_previous: float, previous: Array, t_now: float, now: Array, 
 
 
 @compiled
-def _run_motion(spec: SolverSpec, work: tuple, history: tuple, state: Array, time: Array, step_ends: Array,
+def _run_motion(spec: SolverSpec, work: StepWork, history: tuple, state: Array, time: Array, step_ends: Array,
                 first: int, last: int, motion: Array, origin: Array, correction_time: float, wind: WindKernel,
                 x: Array, z: Array, velocity: Array, gap: Array, correction: Array, previous: Array, now: Array,
                 sample_times: Array, next_sample: NDArray[np.int64], samples: Array, iterations: NDArray[np.int64],

@@ -85,19 +85,71 @@ COUPLED_BANDS = (7, 7)
 """(lower, upper) bandwidths of the coupled Jacobian: the top rows reach six columns into the hull
 block and the hull rows reach back to the top node's angle and strain."""
 
-# Slots of the per-iterate hull inputs kept for the Jacobian (StepSolver.hull_inputs).
+
+class SolverSpec(NamedTuple):
+    """The constants of one implicit step, for compiled code (:class:`StepSolver` builds it)."""
+
+    with_hull: bool
+    cable: Array  # CableProperties.constants()
+    atmosphere: Array  # CableProperties.atmosphere_constants()
+    hull: Array  # HullModel.constants(), or zeros for the tether alone
+    theta: float  # the time off-centring (sim.theta)
+    tolerance: float  # Newton's, on the scaled update and residual (sim.newton_tolerance)
+    max_iterations: int  # full Newton steps (sim.newton_max_iterations)
+    line_search_halvings: int  # the backtracking line search's budget
+    kl: int  # the Jacobian's lower bandwidth
+    ku: int  # and upper
+
+
+class StepWork(NamedTuple):
+    """The work arrays of :func:`implicit_step` for one tether (``N`` nodes) and hull: ``n = 4 N`` unknowns, or
+    ``4 N + 6`` with the hull (:class:`StepSolver` makes them; nothing inside a step allocates)."""
+
+    level: Array  # (n,) the new level: the Newton iterate, the converged level at the end
+    trial: Array  # (n,) the line search's trial iterate
+    residual: Array  # (n,) R at the iterate
+    residual_trial: Array  # (n,) R at the trial iterate
+    update: Array  # (n,) the Newton update
+    residual_weights: Array  # (n,) scales of the rows (cable.residual_scale_into; the hull's: dt)
+    update_weights: Array  # (n,) scales of the unknowns (1 per m/s and rad, 1/STRAIN_SCALE per strain)
+    jacobian: Array  # (kl + ku + 1, n) the banded Jacobian, ab[ku + i - j, j] = J[i, j]
+    pivots: NDArray[np.int64]  # (n,) the LU's row interchanges (newton.box_lu)
+    terms: Array  # (N, NODE_TERMS) the node terms at the last evaluation (cable.node_terms_into)
+    nodes: Array  # (6, N) node x, z (m), density (kg/m^3), wind x, z (m/s), the ground base (m)
+    old_rows: Array  # (N - 1, 4) the old level's share of the box rows (cable.old_level_rows)
+    scratch: Array  # (4 (N - 1),) scratch of cable.old_level_rows
+    f_old: Array  # (6,) the hull's rates at the old level
+    f_new: Array  # (6,) the hull's rates at the iterate
+    hull_inputs: Array  # (9,) the hull's inputs at the iterate kept for the Jacobian (the _WX .. _VZ slots)
+    hull_jacobian: Array  # (6, 6) df/dX of the hull (hull.jacobian_into)
+    force_jacobian: Array  # (6, 2) df/dF, F the tether's force on the hull
+    wind_jacobian: Array  # (6, 2) df/dW, W the wind at the hull
+    point_jacobian: Array  # (2, 6) d(confluence point)/dX (hull.confluence_jacobian_into)
+    velocity_jacobian: Array  # (2, 6) d(confluence point's velocity)/dX
+    point: Array  # (4, 1) the hull's position and its wind, for wind.winds_into
+    factors: Array  # the LU factors (newton.box_factor_size)
+    cached_level: Array  # (n,) the last converged level: the next step's old level
+    cached: Array  # (4,) [valid (1.0), its time (s), its spacing (m), its reel speed (m/s)]
+    cached_terms: Array  # (N, NODE_TERMS) the node terms evaluated at the last converged level
+    cached_rates: Array  # (6,) the hull's rates at the last converged level
+
+
+# Slots of the per-iterate hull inputs kept for the Jacobian (StepWork.hull_inputs).
 _WX, _WZ, _RHO, _FX, _FZ, _T_TOP, _DT_TOP, _VX, _VZ = range(9)
 
 
 @compiled
-def _evaluate(with_hull: bool, z: Array, Y_old: Array, X_old: Array, t_new: float, dt: float, velocity: Array,
-              c: Array, atmosphere: Array, h: Array, wind: WindKernel, theta: float, old_rows: Array, f_old: Array,
-              terms: Array, nodes: Array, hull_inputs: Array, f_new: Array, point: Array, R: Array) -> None:
-    """The residual of the step at the iterate ``z`` into ``R``; keeps what the Jacobian reuses.
+def _evaluate(spec: SolverSpec, work: StepWork, z: Array, Y_old: Array, X_old: Array, t_new: float, dt: float,
+              velocity: Array, wind: WindKernel, R: Array) -> None:
+    """The residual of the step at the iterate ``z`` into ``R``; keeps in ``work`` what the Jacobian reuses.
 
     ``velocity`` (m/s, ground): the prescribed top velocity (tether alone), or the drift correction
-    added to the confluence point's velocity (with the hull).
+    added to the confluence point's velocity (with the hull). The old level's share is in ``work``
+    (:func:`_old_level_into`).
     """
+    with_hull, c, atmosphere, h, theta = spec.with_hull, spec.cable, spec.atmosphere, spec.hull, spec.theta
+    old_rows, f_old, terms, nodes = work.old_rows, work.f_old, work.terms, work.nodes
+    hull_inputs, f_new, point = work.hull_inputs, work.f_new, work.point
     n_nodes = Y_old.shape[0]
     n_cable = 4 * n_nodes
     Y = z[:n_cable].reshape((n_nodes, 4))
@@ -131,16 +183,19 @@ def _evaluate(with_hull: bool, z: Array, Y_old: Array, X_old: Array, t_new: floa
 
 
 @compiled
-def _jacobian(with_hull: bool, z: Array, Y_old: Array, dt: float, theta: float, c: Array, h: Array, terms: Array,
-              hull_inputs: Array, ab: Array, kl: int, ku: int, js: Array, jf: Array, jw: Array, jp: Array,
-              jv: Array) -> None:
-    """The Jacobian at the iterate last passed to :func:`_evaluate`, into banded storage ``ab`` (cleared here).
+def _jacobian(spec: SolverSpec, work: StepWork, z: Array, Y_old: Array, dt: float) -> None:
+    """The Jacobian at the iterate last passed to :func:`_evaluate`, into banded storage ``ab = work.jacobian``
+    (cleared here).
 
     The one place the step's Jacobian is assembled: ``ab[ku + i - j, j] = J[i, j]`` (rows as in
     :func:`_evaluate`, unknowns node by node, then the hull's), factored by :func:`tether_sim.newton.box_lu`,
     which needs every entry of a box's rows in its two nodes' columns (and of the top and hull rows in the
     top node's and the hull's).
     """
+    with_hull, theta, c, h, ku = spec.with_hull, spec.theta, spec.cable, spec.hull, spec.ku
+    terms, hull_inputs, ab = work.terms, work.hull_inputs, work.jacobian
+    js, jf, jw, jp, jv = work.hull_jacobian, work.force_jacobian, work.wind_jacobian, work.point_jacobian, \
+        work.velocity_jacobian
     n_nodes = Y_old.shape[0]
     n_cable = 4 * n_nodes
     Y = z[:n_cable].reshape((n_nodes, 4))
@@ -194,23 +249,20 @@ not (a slack knee, a gust front)."""
 
 
 @compiled
-def _factor(with_hull: bool, z: Array, Y_old: Array, X_old: Array, t_new: float, dt: float, velocity: Array,
-            c: Array, atmosphere: Array, h: Array, wind: WindKernel, theta: float, kl: int, ku: int, work: tuple,
-            ) -> bool:
+def _factor(spec: SolverSpec, work: StepWork, z: Array, Y_old: Array, X_old: Array, t_new: float, dt: float,
+            velocity: Array, wind: WindKernel) -> bool:
     """Evaluate at ``z`` (for the Jacobian's context), build the Jacobian there and factor it; False if singular."""
-    (_, _, R, _, _, _, _, ab, pivots, terms, nodes, old_rows, _, f_old, f_new, hull_inputs, js, jf, jw, jp, jv,
-     point, factors, _, _, _, _) = work
-    _evaluate(with_hull, z, Y_old, X_old, t_new, dt, velocity, c, atmosphere, h, wind, theta, old_rows, f_old,
-              terms, nodes, hull_inputs, f_new, point, R)
-    _jacobian(with_hull, z, Y_old, dt, theta, c, h, terms, hull_inputs, ab, kl, ku, js, jf, jw, jp, jv)
-    return box_lu(ab, kl, ku, HULL_STATES if with_hull else 0, pivots, factors)
+    _evaluate(spec, work, z, Y_old, X_old, t_new, dt, velocity, wind, work.residual)
+    _jacobian(spec, work, z, Y_old, dt)
+    return box_lu(work.jacobian, spec.kl, spec.ku, HULL_STATES if spec.with_hull else 0, work.pivots, work.factors)
 
 
 @compiled
-def _keep_level(z: Array, t: float, terms: Array, rates: Array, c: Array, cached_level: Array, cached: Array,
-                cached_terms: Array, cached_rates: Array) -> None:
+def _keep_level(z: Array, t: float, c: Array, work: StepWork) -> None:
     """Keep what the last evaluation computed at the converged level: the next step's old level (with the
     spacing and reel speed it was converged with)."""
+    terms, rates, cached_level, cached = work.terms, work.f_new, work.cached_level, work.cached
+    cached_terms, cached_rates = work.cached_terms, work.cached_rates
     cached_level[:] = z
     cached_terms[:, :] = terms
     cached_rates[:] = rates
@@ -218,17 +270,53 @@ def _keep_level(z: Array, t: float, terms: Array, rates: Array, c: Array, cached
 
 
 @compiled
-def implicit_step(with_hull: bool, Y_old: Array, X_old: Array, t_old: float, t_new: float, guess: Array,
-                  velocity: Array, c: Array, atmosphere: Array, h: Array, wind: WindKernel, theta: float,
-                  tolerance: float, max_iterations: int, line_search_halvings: int, kl: int, ku: int,
-                  work: tuple, reuse_old_level: bool) -> tuple[bool, int, int]:
+def _old_level_into(spec: SolverSpec, work: StepWork, Y_old: Array, X_old: Array, t_old: float, dt: float,
+                    wind: WindKernel, reuse: bool) -> None:
+    """The old level's share of a step ``dt`` (s) from ``(Y_old, X_old)`` at ``t_old`` (s), into ``work``: the
+    box rows' old part, the new level's ground base and, with the hull, ``f(X^k, F^k)``; what :func:`_evaluate`
+    then needs of the old level. ``reuse``: the node terms and hull rates kept at the last converged level
+    (:func:`_keep_level`) are the old level's (the caller checked that they are)."""
+    with_hull, c, atmosphere, h, theta = spec.with_hull, spec.cable, spec.atmosphere, spec.hull, spec.theta
+    terms, nodes, old_rows, scratch, f_old, point = work.terms, work.nodes, work.old_rows, work.scratch, work.f_old, \
+        work.point
+    cached_terms, cached_rates = work.cached_terms, work.cached_rates
+    n_nodes = Y_old.shape[0]
+    positions_into(Y_old, c[C_DS_OLD], nodes[0], nodes[1])
+    if reuse:
+        # the wind's terms are those of the last evaluation; the ground's are the old level's own (at its
+        # integrated heights), as without reuse
+        ground_terms_into(Y_old, nodes[1], 0.0, c, True, cached_terms)
+        old_level_rows(Y_old, cached_terms, c[C_MASS], c[C_DS_OLD], theta, c[C_REEL_OLD], old_rows, scratch)
+        f_old[:] = cached_rates
+    else:
+        environment_into(nodes[0], nodes[1], t_old, wind, atmosphere, nodes[2], nodes[3], nodes[4])
+        node_terms_into(Y_old, nodes[2], nodes[3], nodes[4], c, terms)
+        ground_terms_into(Y_old, nodes[1], 0.0, c, True, terms)
+        old_level_rows(Y_old, terms, c[C_MASS], c[C_DS_OLD], theta, c[C_REEL_OLD], old_rows, scratch)
+    # where the new level meets the ground: the theta time integral of each node's own vertical velocity
+    # from its old height (cable.ground_terms_into), z* = nodes[5] + theta dt z_dot^{k+1}
+    ground_base_into(Y_old, nodes[1], dt, theta, c[C_REEL_OLD], c[C_REEL_NEW], nodes[5])
+    if with_hull and not reuse:
+        point[0, 0], point[1, 0] = X_old[0], X_old[1]
+        winds_into(wind, point[0], point[1], t_old, -1, point[2], point[3])
+        wx, wz = point[2, 0], point[3, 0]
+        rho = density_at(atmosphere, X_old[1])
+        tension = terms[n_nodes - 1, T_T]
+        phi = Y_old[n_nodes - 1, PHI]
+        derivative_into(h, X_old, wx, wz, rho, -tension * math.cos(phi), -tension * math.sin(phi), f_old)
+
+
+@compiled
+def implicit_step(spec: SolverSpec, work: StepWork, Y_old: Array, X_old: Array, t_old: float, t_new: float,
+                  guess: Array, velocity: Array, wind: WindKernel, reuse_old_level: bool) -> tuple[bool, int, int]:
     """Solve one step from the old level ``(Y_old, X_old)`` at ``t_old`` to ``t_new`` (s), from ``guess``.
 
-    Returns ``(converged, Newton iterations, worst row)``; the new level is in ``work[0]``. ``work``:
-    the arrays of :class:`StepSolver`. The old level's share of the equations is computed once, with
-    the wind and density at the old positions and time; when the old level is the one the previous
-    call converged to (same state, bit for bit, same time, and ``reuse_old_level``: the same wind),
-    the node terms and hull rates that call evaluated there are reused instead of recomputed.
+    Returns ``(converged, Newton iterations, worst row)``; the new level is in ``work.level``. ``spec``: the
+    step's constants; ``work``: the arrays of :class:`StepSolver`. The old level's share of the equations
+    is computed once (:func:`_old_level_into`), with the wind and density at the old positions and time;
+    when the old level is the one the previous call converged to (same state, bit for bit, same time, and
+    ``reuse_old_level``: the same wind), the node terms and hull rates that call evaluated there are reused instead of
+    recomputed.
 
     Newton builds the Jacobian at the predictor and takes a step with the backtracking line search.
     If that step was taken in full, the second iteration first tries the same LU factors (a chord
@@ -237,8 +325,12 @@ def implicit_step(with_hull: bool, Y_old: Array, X_old: Array, t_old: float, t_n
     chord steps: ``max_iterations`` counts full steps only). Convergence is tested the same way either
     way: the last update and the residual at the returned state both below ``tolerance`` (scaled).
     """
-    (z, trial, R, R_trial, update, residual_weights, update_weights, _, pivots, terms, nodes, old_rows, scratch,
-     f_old, f_new, hull_inputs, _, _, _, _, _, point, factors, cached_level, cached, cached_terms, cached_rates) = work
+    c, tolerance, max_iterations, line_search_halvings = spec.cable, spec.tolerance, spec.max_iterations, \
+        spec.line_search_halvings
+    z, trial, R, R_trial, update = work.level, work.trial, work.residual, work.residual_trial, work.update
+    residual_weights, update_weights, pivots, factors = work.residual_weights, work.update_weights, work.pivots, \
+        work.factors
+    cached_level, cached = work.cached_level, work.cached
     dt = t_new - t_old
     n_nodes = Y_old.shape[0]
     n_cable = 4 * n_nodes
@@ -255,30 +347,8 @@ def implicit_step(with_hull: bool, Y_old: Array, X_old: Array, t_old: float, t_n
             if cached_level[n_cable + i] != X_old[i]:
                 reuse = False
                 break
-    positions_into(Y_old, c[C_DS_OLD], nodes[0], nodes[1])
-    if reuse:
-        # the wind's terms are those of the last evaluation; the ground's are the old level's own (at its
-        # integrated heights), as without reuse
-        ground_terms_into(Y_old, nodes[1], 0.0, c, True, cached_terms)
-        old_level_rows(Y_old, cached_terms, c[C_MASS], c[C_DS_OLD], theta, c[C_REEL_OLD], old_rows, scratch)
-        f_old[:] = cached_rates
-    else:
-        environment_into(nodes[0], nodes[1], t_old, wind, atmosphere, nodes[2], nodes[3], nodes[4])
-        node_terms_into(Y_old, nodes[2], nodes[3], nodes[4], c, terms)
-        ground_terms_into(Y_old, nodes[1], 0.0, c, True, terms)
-        old_level_rows(Y_old, terms, c[C_MASS], c[C_DS_OLD], theta, c[C_REEL_OLD], old_rows, scratch)
-    # where the new level meets the ground: the theta time integral of each node's own vertical velocity
-    # from its old height (cable.ground_terms_into), z* = nodes[5] + theta dt z_dot^{k+1}
-    ground_base_into(Y_old, nodes[1], dt, theta, c[C_REEL_OLD], c[C_REEL_NEW], nodes[5])
+    _old_level_into(spec, work, Y_old, X_old, t_old, dt, wind, reuse)
     cached[0] = 0.0  # valid again only if this step converges
-    if with_hull and not reuse:
-        point[0, 0], point[1, 0] = X_old[0], X_old[1]
-        winds_into(wind, point[0], point[1], t_old, -1, point[2], point[3])
-        wx, wz = point[2, 0], point[3, 0]
-        rho = density_at(atmosphere, X_old[1])
-        tension = terms[n_nodes - 1, T_T]
-        phi = Y_old[n_nodes - 1, PHI]
-        derivative_into(h, X_old, wx, wz, rho, -tension * math.cos(phi), -tension * math.sin(phi), f_old)
     # scales of the rows and unknowns
     residual_scale_into(c[C_MASS], dt, residual_weights[:n_cable])
     for j in range(n_nodes):
@@ -288,7 +358,7 @@ def implicit_step(with_hull: bool, Y_old: Array, X_old: Array, t_old: float, t_n
         residual_weights[i] = dt
         update_weights[i] = 1.0
     z[:] = guess
-    if not _factor(with_hull, z, Y_old, X_old, t_new, dt, velocity, c, atmosphere, h, wind, theta, kl, ku, work):
+    if not _factor(spec, work, z, Y_old, X_old, t_new, dt, velocity, wind):
         return False, 0, scaled_max(R, residual_weights)[1]
     fresh = True  # the factors are those of the Jacobian at the current iterate
     chord = False  # may the next iteration be a chord step (only once, right after a full first step)?
@@ -310,8 +380,7 @@ def implicit_step(with_hull: bool, Y_old: Array, X_old: Array, t_old: float, t_n
                 chord = False
                 for i in range(z.size):
                     trial[i] = z[i] + update[i]
-                _evaluate(with_hull, trial, Y_old, X_old, t_new, dt, velocity, c, atmosphere, h, wind, theta,
-                          old_rows, f_old, terms, nodes, hull_inputs, f_new, point, R_trial)
+                _evaluate(spec, work, trial, Y_old, X_old, t_new, dt, velocity, wind, R_trial)
                 t_max, t_worst = scaled_max(R_trial, residual_weights)
                 if np.isfinite(t_max) and (
                     t_max <= tolerance
@@ -323,11 +392,10 @@ def implicit_step(with_hull: bool, Y_old: Array, X_old: Array, t_old: float, t_n
                     R[:] = R_trial
                     r_max, worst = t_max, t_worst
                     if u_max <= tolerance and r_max <= tolerance:
-                        _keep_level(z, t_new, terms, f_new, c, cached_level, cached, cached_terms, cached_rates)
+                        _keep_level(z, t_new, c, work)
                         return True, iterations, worst
                     continue
-            if not _factor(with_hull, z, Y_old, X_old, t_new, dt, velocity, c, atmosphere, h, wind, theta, kl, ku,
-                           work):
+            if not _factor(spec, work, z, Y_old, X_old, t_new, dt, velocity, wind):
                 break
             fresh = True
             continue
@@ -341,8 +409,7 @@ def implicit_step(with_hull: bool, Y_old: Array, X_old: Array, t_old: float, t_n
         for _ in range(line_search_halvings):
             for i in range(z.size):
                 trial[i] = z[i] + step * update[i]
-            _evaluate(with_hull, trial, Y_old, X_old, t_new, dt, velocity, c, atmosphere, h, wind, theta, old_rows,
-                      f_old, terms, nodes, hull_inputs, f_new, point, R_trial)
+            _evaluate(spec, work, trial, Y_old, X_old, t_new, dt, velocity, wind, R_trial)
             t_max, t_worst = scaled_max(R_trial, residual_weights)
             if np.isfinite(t_max) and (
                 t_max <= tolerance or _squared_norm(R_trial, residual_weights) < (1.0 - 1e-4 * step) * norm
@@ -355,7 +422,7 @@ def implicit_step(with_hull: bool, Y_old: Array, X_old: Array, t_old: float, t_n
         fresh = False  # the factors now belong to the previous iterate
         chord = newton_steps == 1 and step == 1.0  # a chord step may follow a full first step only
         if step == 1.0 and u_max <= tolerance and r_max <= tolerance:
-            _keep_level(z, t_new, terms, f_new, c, cached_level, cached, cached_terms, cached_rates)
+            _keep_level(z, t_new, c, work)
             return True, iterations, worst
     if np.isfinite(r_max):
         worst = scaled_max(R, residual_weights)[1]
@@ -460,23 +527,8 @@ class StepStats:
     subdivisions: int = 0
 
 
-class SolverSpec(NamedTuple):
-    """The constants of one implicit step, for compiled code (:class:`StepSolver` builds it)."""
-
-    with_hull: bool
-    cable: Array  # CableProperties.constants()
-    atmosphere: Array  # CableProperties.atmosphere_constants()
-    hull: Array  # HullModel.constants(), or zeros for the tether alone
-    theta: float
-    tolerance: float
-    max_iterations: int
-    line_search_halvings: int
-    kl: int
-    ku: int
-
-
 @compiled
-def advance_level(spec: SolverSpec, work: tuple, history: tuple, current: Array, t_old: float, t_new: float,
+def advance_level(spec: SolverSpec, work: StepWork, history: tuple, current: Array, t_old: float, t_new: float,
                   velocity: Array, wind: WindKernel, same_wind: bool) -> tuple[bool, int, int]:
     """Advance the flat level ``current = [Y, X]`` from ``t_old`` to ``t_new`` (s) in place; the predictor's
     ``history`` = ``(levels (2, n), steps (2,), count (1,), guess (n,))`` moves on with it.
@@ -490,23 +542,20 @@ def advance_level(spec: SolverSpec, work: tuple, history: tuple, current: Array,
     n_cable = current.size - (HULL_STATES if spec.with_hull else 0)
     Y_old = current[:n_cable].reshape((n_cable // 4, 4))
     X_old = current[n_cable:]
-    converged, iterations, worst = implicit_step(
-        spec.with_hull, Y_old, X_old, t_old, t_new, guess, velocity, spec.cable, spec.atmosphere, spec.hull, wind,
-        spec.theta, spec.tolerance, spec.max_iterations, spec.line_search_halvings, spec.kl, spec.ku, work,
-        same_wind,
-    )
+    converged, iterations, worst = implicit_step(spec, work, Y_old, X_old, t_old, t_new, guess, velocity, wind,
+                                                 same_wind)
     if converged:
         levels[0, :] = levels[1, :]
         steps[0] = steps[1]
         levels[1, :] = current
         steps[1] = dt
         count[0] = min(count[0] + 1, 2)
-        current[:] = work[0]
+        current[:] = work.level
     return converged, iterations, worst
 
 
 @compiled
-def advance_reeled(spec: SolverSpec, work: tuple, history: tuple, current: Array, t_old: float, t_new: float,
+def advance_reeled(spec: SolverSpec, work: StepWork, history: tuple, current: Array, t_old: float, t_new: float,
                    velocity: Array, wind: WindKernel, same_wind: bool, reeled: bool, length: float,
                    speed: float) -> tuple[bool, int, int]:
     """:func:`advance_level` with the winch: the step ends at deployed ``length`` (m) and reel speed ``speed``
@@ -543,20 +592,17 @@ class StepSolver:
             model.constants() if model is not None else np.zeros(HULL_CONSTANTS), float(theta), float(tolerance),
             int(max_iterations), int(line_search_halvings), kl, ku,
         )
-        self.work = (
-            np.zeros(n),  # the new level
-            np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n),  # trial, R, R_trial, update
-            np.zeros(n), np.zeros(n),  # residual and update weights
-            np.zeros((kl + ku + 1, n)), np.zeros(n, dtype=np.int64),  # the banded Jacobian, and the LU's pivots
-            np.zeros((nodes, NODE_TERMS)), np.zeros((6, nodes)),  # node terms; x, z, density, wind, ground base
-            np.zeros((nodes - 1, 4)), np.zeros(4 * (nodes - 1)),  # old level's rows, scratch
-            np.zeros(HULL_STATES), np.zeros(HULL_STATES), np.zeros(9),  # f_old, f_new, hull inputs
-            np.zeros((6, 6)), np.zeros((6, 2)), np.zeros((6, 2)), np.zeros((2, 6)), np.zeros((2, 6)),  # Jacobians
-            np.zeros((4, 1)),  # the hull's position and its wind, for winds_into
-            np.zeros(box_factor_size(n, n - 4 * nodes)),  # the LU factors (newton.box_lu)
-            # the last converged level, what was evaluated there, [valid, time, spacing, reel speed]: the next
-            # step's old level
-            np.zeros(n), np.zeros(4), np.zeros((nodes, NODE_TERMS)), np.zeros(HULL_STATES),
+        self.work = StepWork(
+            level=np.zeros(n), trial=np.zeros(n), residual=np.zeros(n), residual_trial=np.zeros(n),
+            update=np.zeros(n), residual_weights=np.zeros(n), update_weights=np.zeros(n),
+            jacobian=np.zeros((kl + ku + 1, n)), pivots=np.zeros(n, dtype=np.int64),
+            terms=np.zeros((nodes, NODE_TERMS)), nodes=np.zeros((6, nodes)), old_rows=np.zeros((nodes - 1, 4)),
+            scratch=np.zeros(4 * (nodes - 1)), f_old=np.zeros(HULL_STATES), f_new=np.zeros(HULL_STATES),
+            hull_inputs=np.zeros(9), hull_jacobian=np.zeros((6, 6)), force_jacobian=np.zeros((6, 2)),
+            wind_jacobian=np.zeros((6, 2)), point_jacobian=np.zeros((2, 6)), velocity_jacobian=np.zeros((2, 6)),
+            point=np.zeros((4, 1)), factors=np.zeros(box_factor_size(n, n - 4 * nodes)),
+            cached_level=np.zeros(n), cached=np.zeros(4), cached_terms=np.zeros((nodes, NODE_TERMS)),
+            cached_rates=np.zeros(HULL_STATES),
         )
         self._last_wind: WindKernel | None = None
         self.history = (np.zeros((2, n)), np.zeros(2), np.zeros(1, dtype=np.int64), np.zeros(n))
@@ -565,7 +611,7 @@ class StepSolver:
     def forget(self) -> None:
         """Drop the predictor's history and the kept old level (the state was replaced)."""
         self.history[2][0] = 0
-        self.work[-3][0] = 0.0
+        self.work.cached[0] = 0.0
 
     # -- the winch's moving boundary (docs/model.md §1.5) ---------------------------------------
     @property
@@ -670,6 +716,7 @@ __all__ = [
     "StepFailureError",
     "StepSolver",
     "StepStats",
+    "StepWork",
     "advance_level",
     "advance_reeled",
     "advance_subdivided",

@@ -71,6 +71,7 @@ from .step import (
     SolverSpec,
     StepFailureError,
     StepSolver,
+    StepWork,
     advance_reeled,
     advance_subdivided,
 )
@@ -161,7 +162,7 @@ def _drift_into(state: Array, n_cable: int, c: Array, h: Array, correction_time:
 
 
 @compiled
-def _run_recorded(spec: SolverSpec, work: tuple, history: tuple, state: Array, time: Array, step_ends: Array,
+def _run_recorded(spec: SolverSpec, work: StepWork, history: tuple, state: Array, time: Array, step_ends: Array,
                   first: int, last: int, correction_time: float, wind: WindKernel, x: Array, z: Array,
                   correction: Array, gap: Array, rows: Array, row_offset: int, stop_below_anchor: bool,
                   iterations: NDArray[np.int64], same_wind: bool, reel_lengths: Array, reel_speeds: Array,
