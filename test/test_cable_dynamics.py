@@ -7,16 +7,12 @@ import math
 import numpy as np
 import pytest
 from scipy.linalg import solve
-from tether_checks import central_difference_jacobian, random_levels
+from tether_checks import StepAssembly, central_difference_jacobian, random_levels, tether_solver
 
 from tether_sim.cable import (
     BANDS,
     CableProperties,
-    Environment,
-    OldLevel,
-    banded_jacobian,
     dense_from_banded,
-    residual,
     uniform_wind,
 )
 from tether_sim.params import load_params
@@ -44,16 +40,22 @@ def _straight_taut(nodes: int, tension: float, **overrides: object) -> tuple[Tet
     return Tether(Y, params, props=props), props
 
 
+# a fixed density: the step's Jacobian leaves out how the density changes with the nodes' heights
+FIXED_AIR = {"atmosphere.model": "fixed", "atmosphere.density": 1.1}
+
+
 @pytest.mark.parametrize("floor", [10.0, 3000.0])
 def test_jacobian_matches_finite_differences(floor: float) -> None:
-    """The analytic Jacobian equals central differences of the residual (floor 3 kN: the slack knee)."""
+    """The step's own Jacobian (step._jacobian, what Newton factors) equals central differences of the step's
+    own residual (step._evaluate) in a uniform wind (floor 3 kN: the slack knee)."""
     nodes = 7
-    props = CableProperties.from_params(load_params(overrides={"tether.nodes": nodes, "tether.tension_floor": floor}))
-    Y_old, Y_new, env = random_levels(nodes, seed=3)
+    props = CableProperties.from_params(load_params(overrides={"tether.nodes": nodes, "tether.tension_floor": floor,
+                                                               **FIXED_AIR}))
+    Y_old, Y_new = random_levels(nodes, seed=3)
     dt, theta, velocity = 0.05, 0.55, np.array([1.3, -0.7])
-    old = OldLevel.build(Y_old, env, props, theta)
-    J = dense_from_banded(banded_jacobian(Y_new, old, env, props, dt, theta, velocity))
-    J_fd = central_difference_jacobian(Y_new, old, env, props, dt, theta, velocity, relative_step=1e-6)
+    assembly = StepAssembly(tether_solver(props, theta), Y_old, 0.0, dt, velocity, uniform_wind(10.0, -2.0))
+    J = assembly.jacobian(Y_new)
+    J_fd = central_difference_jacobian(assembly, Y_new, relative_step=1e-6)
     # central differences carry O(h^2) truncation and O(eps_machine |R| / h) round-off: about 1e-6
     # relative to the largest entry of each column
     column_scale = np.max(np.abs(J_fd), axis=0)
@@ -64,11 +66,10 @@ def test_banded_solve_equals_dense_solve() -> None:
     """The banded storage holds the whole Jacobian: banded LU and dense LU give the same update."""
     nodes = 9
     props = CableProperties.from_params(load_params(overrides={"tether.nodes": nodes}))
-    Y_old, Y_new, env = random_levels(nodes, seed=5)
-    old = OldLevel.build(Y_old, env, props, 0.52)
-    velocity = np.array([0.4, 0.2])
-    R = residual(Y_new, old, env, props, 0.05, 0.52, velocity)
-    ab = banded_jacobian(Y_new, old, env, props, 0.05, 0.52, velocity)
+    Y_old, Y_new = random_levels(nodes, seed=5)
+    assembly = StepAssembly(tether_solver(props, 0.52), Y_old, 0.0, 0.05, np.array([0.4, 0.2]), uniform_wind(10.0))
+    R = assembly.residual(Y_new)
+    ab = assembly.banded_jacobian(Y_new)
     from scipy.linalg import solve_banded
 
     banded = solve_banded(BANDS, ab, R)
@@ -97,9 +98,7 @@ def test_rigid_translation_satisfies_compatibility_at_second_order() -> None:
                 eps,
             ]
         )
-        env = Environment(np.full(nodes, 1.2), np.zeros(nodes), np.zeros(nodes))
-        old = OldLevel.build(Y, env, props, 0.5)
-        R = residual(Y, old, env, props, 0.05, 0.5, velocity)
+        R = StepAssembly(tether_solver(props, 0.5), Y, 0.0, 0.05, velocity).residual(Y)  # in calm air
         boxes = R[2:-2].reshape(-1, 4)
         worst.append(np.max(np.abs(boxes[:, 2:])))
         misprint_term = np.max(np.abs(2 * 0.5 * (Y[1:, 0] + Y[:-1, 0]) * np.diff(phi) / props.ds))

@@ -14,16 +14,11 @@ import warnings
 import numpy as np
 import pytest
 from scipy.integrate import cumulative_trapezoid
-from tether_checks import central_difference_jacobian
+from tether_checks import StepAssembly, central_difference_jacobian, tether_solver
 
 from tether_sim.cable import (
     T_G1,
     CableProperties,
-    Environment,
-    OldLevel,
-    _terms,
-    banded_jacobian,
-    dense_from_banded,
     node_positions,
     strain_for_tension,
     tension,
@@ -57,8 +52,8 @@ def test_policy_and_parameters() -> None:
         assert props.ground is None
         Y = np.zeros((props.nodes, 4))
         Y[:, 3] = 1e-4  # a tether lying along the anchor's level: no ground force without a ground
-        env = Environment(np.full(props.nodes, 1.2), np.zeros(props.nodes), np.zeros(props.nodes))
-        assert np.all(_terms(Y, env, props)[:, T_G1:] == 0.0)
+        terms = StepAssembly(tether_solver(props, 0.5), Y, 0.0, 0.1, np.zeros(2)).node_terms(Y)
+        assert np.all(terms[:, T_G1:] == 0.0)
     with pytest.raises(ParameterError, match=r"ground\.normal_stiffness.*-5.*\(0, 1e\+09\]"):
         load_params(overrides={"ground.normal_stiffness": -5.0})
     with pytest.raises(ParameterError, match=r"ground\.height.*3.*\[-10000, 0\]"):
@@ -72,8 +67,9 @@ def test_policy_and_parameters() -> None:
 
 
 def test_contact_jacobian_matches_finite_differences() -> None:
-    """The analytic Jacobian of the step with nodes on, in and leaving the ground equals central differences
-    (normal stiffness, onset, damping, friction, the anchor resting on node 1's force)."""
+    """The step's own Jacobian (step._jacobian) with nodes on, in and leaving the ground equals central
+    differences of its own residual (normal stiffness, onset, damping, friction, the anchor resting on node 1's
+    force)."""
     nodes = 9
     props = _props(**{"tether.nodes": nodes, "tether.length": 40.0})
     rng = np.random.default_rng(4)
@@ -82,15 +78,14 @@ def test_contact_jacobian_matches_finite_differences() -> None:
                              rng.uniform(2e-4, 1e-3, nodes)])
     Y_new = Y_old + np.column_stack([rng.normal(0, 0.05, nodes), rng.normal(0, 0.05, nodes),
                                      rng.normal(0, 0.002, nodes), rng.normal(0, 1e-4, nodes)])
-    env = Environment(np.full(nodes, 1.1), rng.normal(1, 0.3, nodes), rng.normal(0, 0.2, nodes))
     dt, theta, velocity = 0.05, 0.55, np.array([0.03, -0.02])
-    old = OldLevel.build(Y_old, env, props, theta)
+    assembly = StepAssembly(tether_solver(props, theta), Y_old, 0.0, dt, velocity)
     _, z = node_positions(Y_new, props)
     penetration = _surface(props) - z[1:]
     # the state exercises every branch: above the ground, inside the onset band and beyond it
     assert penetration.min() < 0.0 < penetration.max() and penetration.max() > props.ground.onset  # type: ignore[union-attr]
-    J = dense_from_banded(banded_jacobian(Y_new, old, env, props, dt, theta, velocity))
-    J_fd = central_difference_jacobian(Y_new, old, env, props, dt, theta, velocity, relative_step=1e-7)
+    J = assembly.jacobian(Y_new)
+    J_fd = central_difference_jacobian(assembly, Y_new, relative_step=1e-7)
     # central differences: O(h^2) truncation and O(eps |R|/h) round-off, ~1e-7 of each column's largest entry
     assert np.max(np.abs(J - J_fd) / np.max(np.abs(J_fd), axis=0)) < 1e-5
 

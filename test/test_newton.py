@@ -14,8 +14,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from banded_reference import banded_lu, banded_lu_solve
+from tether_checks import StepAssembly, tether_solver
 
-from tether_sim.cable import BANDS, CableProperties, Environment, OldLevel, banded_jacobian, dense_from_banded
+from tether_sim.cable import BANDS, CableProperties, dense_from_banded, uniform_wind
 from tether_sim.newton import box_factor_size, box_lu, box_lu_solve
 from tether_sim.params import load_params
 
@@ -63,9 +64,8 @@ def _box_scheme_system(nodes: int = 21) -> tuple[np.ndarray, np.ndarray]:
     Y_old[:, 2] = np.linspace(0.9, 1.2, nodes)
     Y_old[:, 3] = 3e-3
     Y_new = Y_old + rng.normal(scale=[0.05, 0.05, 1e-3, 1e-5], size=Y_old.shape)
-    env = Environment(np.full(nodes, 1.2), rng.normal(20, 2, nodes), rng.normal(0, 1, nodes))
-    old = OldLevel.build(Y_old, env, props, 0.52)
-    dense = dense_from_banded(banded_jacobian(Y_new, old, env, props, 0.1, 0.52, np.array([0.5, 1.0])))
+    assembly = StepAssembly(tether_solver(props, 0.52), Y_old, 0.0, 0.1, np.array([0.5, 1.0]), uniform_wind(20.0, 1.0))
+    dense = assembly.jacobian(Y_new)
     b = rng.normal(size=dense.shape[0])
     return dense, b
 

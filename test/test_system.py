@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 import pytest
-from tether_checks import LOW_FLYING_HULL
+from tether_checks import LOW_FLYING_HULL, StepAssembly, central_difference_jacobian
 
 from tether_sim.cable import CableProperties
 from tether_sim.params import load_params, with_overrides
@@ -342,3 +342,26 @@ def test_run_recorded_refuses_a_buffer_it_would_overrun() -> None:
     time_before = system.time
     system.run_recorded(ends, np.empty((4, len(RECORD_COLUMNS))))
     assert system.time == pytest.approx(time_before + 0.3)
+
+
+def test_the_coupled_steps_jacobian_matches_finite_differences() -> None:
+    """The coupled step's own Jacobian (step._jacobian, what Newton factors: the tether's rows, the top rows
+    through the confluence point's velocity, the hull's rows and the tether's force on the hull) equals central
+    differences of the step's own residual (step._evaluate), at a level off the trim (the tether and the hull
+    moving, pitched), in the steady uniform wind and a fixed density (the Jacobian leaves out how wind and
+    density change with position: here they do not)."""
+    params = load_params(overrides={"tether.nodes": 9, "atmosphere.model": "fixed", "wind.profile": "uniform"})
+    system = CoupledSystem.at_trim(params)
+    rng = np.random.default_rng(21)
+    n_cable = 4 * system.props.nodes
+    spread = np.concatenate((np.tile([0.3, 0.3, 0.02, 1e-5], system.props.nodes), [0.5, 0.5, 0.02, 0.3, 0.3, 0.02]))
+    old = system.state_vector + rng.normal(scale=spread)
+    new = old + 0.3 * rng.normal(scale=spread)
+    assembly = StepAssembly(system.solver, old, 0.0, 0.05, np.array([0.01, -0.02]), system.wind)
+    J = assembly.jacobian(new)
+    J_fd = central_difference_jacobian(assembly, new, relative_step=1e-6)
+    # the coupling's entries are there to be checked: top rows in the hull's columns, hull rows in phi_top, eps_top
+    assert np.all(np.abs(J[n_cable - 2 : n_cable, n_cable + 2 :]).max(axis=1) > 0.1)
+    assert np.all(np.abs(J[n_cable:, n_cable - 2 : n_cable]).max(axis=0) > 1.0)
+    # central differences: O(h^2) truncation and O(eps_machine |R| / h) round-off, ~1e-6 of each column's scale
+    assert np.max(np.abs(J - J_fd) / np.max(np.abs(J_fd), axis=0)) < 1e-5

@@ -19,15 +19,10 @@ import math
 
 import numpy as np
 import pytest
-from tether_checks import central_difference_jacobian, random_levels
+from tether_checks import StepAssembly, central_difference_jacobian, random_levels, tether_solver
 
 from tether_sim.cable import (
     CableProperties,
-    Environment,
-    OldLevel,
-    banded_jacobian,
-    dense_from_banded,
-    residual,
     strain_for_tension,
     uniform_wind,
 )
@@ -179,18 +174,19 @@ def test_a_profile_is_read_from_csv_and_bad_rows_are_named(tmp_path) -> None:
 
 
 def test_reeled_jacobian_matches_finite_differences() -> None:
-    """The convective term's and the exit rows' analytic derivatives: old and new levels of different lengths
-    and reel speeds (paying out at 0.7 m/s, hauling in at 1.1 m/s at the new level)."""
+    """The convective term's and the exit rows' derivatives in the step's own Jacobian (step._jacobian) equal
+    central differences of its own residual: old and new levels of different lengths and reel speeds (paying
+    out at 0.7 m/s, hauling in at 1.1 m/s at the new level), in a uniform wind and a fixed density (what the
+    Jacobian leaves out does not vary)."""
     nodes = 7
-    params = load_params(overrides={"tether.nodes": nodes})
-    props_old = CableProperties.from_params(params, length=900.0)
-    props_new = CableProperties.from_params(params, length=900.04)
-    Y_old, Y_new, env = random_levels(nodes, seed=11)
+    params = load_params(overrides={"tether.nodes": nodes, "atmosphere.model": "fixed"})
+    props = CableProperties.from_params(params, length=900.0)
+    Y_old, Y_new = random_levels(nodes, seed=11)
     dt, theta, velocity = 0.05, 0.55, np.array([1.3, -0.7])
-    old = OldLevel.build(Y_old, env, props_old, theta, reel=0.7)
-    J = dense_from_banded(banded_jacobian(Y_new, old, env, props_new, dt, theta, velocity, reel=-1.1))
-    J_fd = central_difference_jacobian(Y_new, old, env, props_new, dt, theta, velocity, relative_step=1e-6,
-                                       reel=-1.1)
+    solver = tether_solver(props, theta, length_old=900.0, reel_old=0.7, length_new=900.04, reel_new=-1.1)
+    assembly = StepAssembly(solver, Y_old, 0.0, dt, velocity, uniform_wind(10.0, -2.0))
+    J = assembly.jacobian(Y_new)
+    J_fd = central_difference_jacobian(assembly, Y_new, relative_step=1e-6)
     # central differences: O(h^2) truncation and O(eps_machine |R| / h) round-off, ~1e-6 of each column's scale
     column_scale = np.max(np.abs(J_fd), axis=0)
     assert np.max(np.abs(J - J_fd) / column_scale) < 1e-5
@@ -229,12 +225,12 @@ def _flowing_residual(nodes: int, convective: bool) -> float:
     props_new = CableProperties.from_params(params, length=length + FLOW_SPEED * dt)
     Y_old = _flowing_level(props_old, props_old.length, length)
     Y_new = _flowing_level(props_new, props_new.length, length)
-    env = Environment(np.zeros(nodes), np.zeros(nodes), np.zeros(nodes))
     reel = FLOW_SPEED if convective else 0.0
-    old = OldLevel.build(Y_old, env, props_old, 0.5, reel=reel)
     phi_top = Y_new[-1, 2]
     top_velocity = Y_new[-1, 0] * np.array([math.cos(phi_top), math.sin(phi_top)])
-    R = residual(Y_new, old, env, props_new, dt, 0.5, top_velocity, reel=reel)
+    solver = tether_solver(props_old, 0.5, length_old=props_old.length, reel_old=reel, length_new=props_new.length,
+                           reel_new=reel)
+    R = StepAssembly(solver, Y_old, 0.0, dt, top_velocity).residual(Y_new)
     # the equations themselves (momentum rows in N/m, compatibility rows in 1/s), each row type on the scale of
     # its largest term: m c^2 phi_s (the tension times the curvature) and c phi_s
     boxes = R[2:-2].reshape(-1, 4)

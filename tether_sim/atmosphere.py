@@ -24,16 +24,32 @@ TROPOPAUSE_M = 11_000.0
 _EXPONENT = ISA_GRAVITY / (GAS_CONSTANT_AIR * LAPSE_RATE_K_PER_M)
 
 
-def isa_density(altitude_m: ArrayLike) -> NDArray[np.float64]:
-    """ISA troposphere density (kg/m^3) at ``altitude_m`` above mean sea level.
+@compiled
+def isa_density_at(altitude_m: float) -> float:
+    """ISA troposphere density (kg/m^3) at one altitude (m above mean sea level): the one definition.
 
-    Altitudes are clipped to [-1000 m, 11000 m], the troposphere's range (the simulator reports
+    The altitude is clipped to [-1000 m, 11000 m], the troposphere's range (the simulator reports
     positions outside that range elsewhere; density never becomes NaN here).
     """
-    h = np.clip(np.asarray(altitude_m, dtype=float), -1000.0, TROPOPAUSE_M)
+    h = min(max(altitude_m, -1000.0), TROPOPAUSE_M)
     temperature = SEA_LEVEL_TEMPERATURE_K - LAPSE_RATE_K_PER_M * h
-    pressure = SEA_LEVEL_PRESSURE_PA * (temperature / SEA_LEVEL_TEMPERATURE_K) ** _EXPONENT
+    pressure = SEA_LEVEL_PRESSURE_PA * math.pow(temperature / SEA_LEVEL_TEMPERATURE_K, _EXPONENT)
     return pressure / (GAS_CONSTANT_AIR * temperature)
+
+
+@compiled
+def _isa_density_points(altitude_m: NDArray[np.float64], out: NDArray[np.float64]) -> None:
+    for j in range(altitude_m.size):
+        out[j] = isa_density_at(altitude_m[j])
+
+
+def isa_density(altitude_m: ArrayLike) -> NDArray[np.float64]:
+    """ISA troposphere density (kg/m^3) at ``altitude_m`` above mean sea level (:func:`isa_density_at` at
+    each point; arrays of any shape)."""
+    altitude = np.asarray(altitude_m, dtype=float)
+    out = np.empty(altitude.size)
+    _isa_density_points(np.ascontiguousarray(altitude).ravel(), out)
+    return out.reshape(altitude.shape)
 
 
 def air_density(atmosphere: AtmosphereParams, height_above_anchor_m: ArrayLike) -> NDArray[np.float64]:
@@ -53,12 +69,8 @@ def atmosphere_constants(atmosphere: AtmosphereParams) -> NDArray[np.float64]:
 def density_at(constants: NDArray[np.float64], height_above_anchor_m: float) -> float:
     """Air density (kg/m^3) at one height (m above the anchor): :func:`air_density` for compiled code.
 
-    ``constants`` from :func:`atmosphere_constants`. The ISA branch is :func:`isa_density`'s formula
-    for one point (same clip, same operations).
+    ``constants`` from :func:`atmosphere_constants`.
     """
     if constants[0] != 0.0:
         return constants[1]
-    h = min(max(constants[2] + height_above_anchor_m, -1000.0), TROPOPAUSE_M)
-    temperature = SEA_LEVEL_TEMPERATURE_K - LAPSE_RATE_K_PER_M * h
-    pressure = SEA_LEVEL_PRESSURE_PA * math.pow(temperature / SEA_LEVEL_TEMPERATURE_K, _EXPONENT)
-    return pressure / (GAS_CONSTANT_AIR * temperature)
+    return isa_density_at(constants[2] + height_above_anchor_m)

@@ -47,7 +47,7 @@ Unknowns are ordered node by node, rows anchor-first, so the Jacobian is banded 
 five super-diagonals; it is factored by LU with partial pivoting done node by node on its 6 x 8
 blocks (:func:`tether_sim.newton.box_lu`), never densely.
 
-Wind and air density enter through an :class:`Environment` sampled at the node positions. Node
+Wind and air density are sampled at the node positions (:func:`environment_into`). Node
 positions are not unknowns: they are the trapezoidal integral of ``(1+eps) t`` from the anchor
 (:func:`node_positions`). Each Newton iteration re-samples the environment at the positions of the
 current iterate, so the converged step satisfies the fully coupled discrete equations; the Jacobian
@@ -347,15 +347,6 @@ def strain_for_tension(tension_n: float | Array, props: CableProperties) -> Arra
 # --------------------------------------------------------------------------------------------
 # Environment (wind and density at the nodes) and node positions
 # --------------------------------------------------------------------------------------------
-
-
-@dataclass(frozen=True)
-class Environment:
-    """Air density (kg/m^3) and wind (m/s, ground frame) at every node at one time level."""
-
-    density: Array
-    wind_x: Array
-    wind_z: Array
 
 
 @compiled
@@ -817,106 +808,14 @@ def top_band_into(Y: Array, velocity_x: float, velocity_z: float, ab: Array, dia
 
 
 # --------------------------------------------------------------------------------------------
-# The discrete system of one step, for tests and the statics: residual and banded Jacobian
+# Around the step's rows: the top rows of a given velocity, the banded storage, the row scales, the end forces
 # --------------------------------------------------------------------------------------------
-
-
-@dataclass(frozen=True)
-class OldLevel:
-    """Everything the box equations need from time level k (computed once per step)."""
-
-    Y: Array
-    space_and_source: Array  # (N-1, 4): (1-theta) [K_old (Y_b - Y_a)/ds + (F_a + F_b)/2]
-    height: Array  # (N,) m: node heights above the anchor
-    reel: float = 0.0  # m/s: the winch's reel speed at this level (props: its length)
-
-    @classmethod
-    def build(cls, Y: Array, env: Environment, props: CableProperties, theta: float, reel: float = 0.0) -> OldLevel:
-        """The old level ``Y`` of a tether of ``props.length``, reeled at ``reel`` (m/s) at that time."""
-        Y = np.ascontiguousarray(Y, dtype=float)
-        terms = _terms(Y, env, props)
-        rows = np.empty((Y.shape[0] - 1, 4))
-        old_level_rows(Y, terms, props.mass_per_length, props.ds, theta, float(reel), rows,
-                       np.empty(4 * (Y.shape[0] - 1)))
-        _, z = node_positions(Y, props)
-        return cls(Y=Y.copy(), space_and_source=rows, height=z, reel=float(reel))
-
-    def ground_base(self, dt: float, theta: float, reel_new: float = 0.0) -> Array:
-        """Where the new level meets the ground (:func:`ground_base_into`), m."""
-        base = np.empty(self.Y.shape[0])
-        ground_base_into(self.Y, self.height, dt, theta, self.reel, float(reel_new), base)
-        return base
-
-
-def _terms(Y: Array, env: Environment, props: CableProperties, base: Array | None = None,
-           alpha: float = 0.0) -> Array:
-    """Node terms at ``Y``, the ground's share evaluated at ``base + alpha z_dot`` (default: the node heights)."""
-    Y = np.ascontiguousarray(Y, dtype=float)
-    terms = np.empty((Y.shape[0], NODE_TERMS))
-    node_terms_into(
-        Y,
-        *(np.ascontiguousarray(np.broadcast_to(a, Y.shape[:1]), dtype=float) for a in (env.density, env.wind_x,
-                                                                                         env.wind_z)),
-        props.constants(), terms,
-    )
-    if base is None:
-        base = node_positions(Y, props)[1]
-    ground_terms_into(Y, np.ascontiguousarray(base, dtype=float), float(alpha), props.constants(), True, terms)
-    return terms
-
-
-def _new_level_terms(Y: Array, old: OldLevel, env: Environment, props: CableProperties, dt: float,
-                     theta: float, reel: float) -> Array:
-    return _terms(Y, env, props, old.ground_base(dt, theta, reel), theta * dt)
 
 
 def top_velocity_rows(Y_top: Array, velocity: Array) -> Array:
     """Top boundary rows: cable velocity minus the prescribed ground velocity in the node's axes."""
     return np.array(top_rows(np.ascontiguousarray(Y_top, dtype=float).reshape(1, 4), float(velocity[0]),
                              float(velocity[1])))
-
-
-def residual(
-    Y: Array,
-    old: OldLevel,
-    env: Environment,
-    props: CableProperties,
-    dt: float,
-    theta: float,
-    top_velocity: Array,
-    reel: float = 0.0,
-) -> Array:
-    """The 4N equations of one step (anchor rows, box rows, top rows), for the new level ``Y`` of a tether of
-    ``props.length`` reeled at ``reel`` (m/s) at the new time (``old``: the old level, with its own)."""
-    Y = np.ascontiguousarray(Y, dtype=float)
-    n = 4 * props.nodes
-    R = np.empty(n)
-    R[0], R[1] = anchor_rows(Y, float(reel))
-    terms = _new_level_terms(Y, old, env, props, dt, theta, float(reel))
-    box_rows_into(Y, old.Y, terms, old.space_and_source, props.mass_per_length, props.ds, dt, theta, float(reel), R,
-                  2)
-    R[n - 2], R[n - 1] = top_rows(Y, float(top_velocity[0]), float(top_velocity[1]))
-    return R
-
-
-def banded_jacobian(
-    Y: Array,
-    old: OldLevel,
-    env: Environment,
-    props: CableProperties,
-    dt: float,
-    theta: float,
-    top_velocity: Array,
-    reel: float = 0.0,
-) -> Array:
-    """The full 4N x 4N Jacobian in LAPACK banded storage (11 x 4N), ``ab[5 + i - j, j] = J[i, j]`` (of
-    :func:`residual`, same arguments)."""
-    Y = np.ascontiguousarray(Y, dtype=float)
-    ab = np.zeros((BANDS[0] + BANDS[1] + 1, 4 * props.nodes))
-    terms = _new_level_terms(Y, old, env, props, dt, theta, float(reel))
-    cable_band_into(Y, old.Y, terms, props.mass_per_length, props.ds, dt, theta, float(reel), ab, BANDS[1])
-    top_band_into(Y, float(top_velocity[0]), float(top_velocity[1]), ab, BANDS[1])
-    return ab
 
 
 def dense_from_banded(ab: Array, bands: tuple[int, int] = BANDS) -> Array:
@@ -943,17 +842,17 @@ def residual_scale_into(mass: float, dt: float, out: Array) -> None:
     out[2 + 4 * boxes] = out[3 + 4 * boxes] = 1.0
 
 
-def residual_scale(props: CableProperties, dt: float) -> Array:
-    """Row weights that turn the residual into the same units as the scaled update."""
-    out = np.empty(4 * props.nodes)
-    residual_scale_into(props.mass_per_length, dt, out)
-    return out
+@compiled
+def end_force_at(tension_n: float, phi: float, top: bool) -> tuple[float, float]:
+    """Force (N, ground frame) of the tether on what holds one of its ends, from that end's own tension
+    (N) and tangent angle ``phi`` (rad): on the body at the top (``top``), ``-T t``; on the anchor/winch, ``+T t``."""
+    sign = -1.0 if top else 1.0
+    return sign * tension_n * math.cos(phi), sign * tension_n * math.sin(phi)
 
 
 def end_forces(Y: Array, props: CableProperties) -> tuple[Array, Array]:
     """Forces (N, ground frame) of the tether on what holds its ends: on the body at the top,
-    ``-T_top t_top``, and on the anchor/winch, ``+T_0 t_0`` (each end's own tension and tangent)."""
-    T_top, T_anchor = tension(Y[[-1, 0], EPS], props)
-    top = -T_top * np.array([math.cos(Y[-1, PHI]), math.sin(Y[-1, PHI])])
-    anchor = T_anchor * np.array([math.cos(Y[0, PHI]), math.sin(Y[0, PHI])])
-    return top, anchor
+    ``-T_top t_top``, and on the anchor/winch, ``+T_0 t_0`` (:func:`end_force_at`)."""
+    T_top, T_anchor = (float(t) for t in tension(Y[[-1, 0], EPS], props))
+    return (np.array(end_force_at(T_top, float(Y[-1, PHI]), True)),
+            np.array(end_force_at(T_anchor, float(Y[0, PHI]), False)))

@@ -225,6 +225,26 @@ def _rotate_points(theta: NDArray[np.float64], a: NDArray[np.float64], b: NDArra
         out_a[j], out_b[j] = rotate(math.cos(theta[j]), math.sin(theta[j]), a[j], b[j], inverse)
 
 
+@compiled
+def relative_air_at(c: float, s: float, u: float, w: float, wx: float, wz: float) -> tuple[
+        float, float, float, float, float]:
+    """The hull's air data (Eqs. 19-21) from the cos/sin ``c, s`` of its pitch, its body velocity ``(u, w)``
+    (m/s, x forward, z down) and the wind ``(wx, wz)`` at it (m/s, ground frame): ``(wu, ww, u_rel, w_rel,
+    alpha)``, the wind in body axes, the hull's velocity relative to the air in body axes (m/s) and the angle
+    of attack ``alpha = atan2(w_rel, u_rel)`` (rad). The one definition of the angle of attack."""
+    wu, ww = rotate(c, s, wx, wz, True)
+    ur, wr = u - wu, w - ww
+    return wu, ww, ur, wr, math.atan2(wr, ur)
+
+
+@compiled
+def _air_data_points(theta: NDArray[np.float64], u: NDArray[np.float64], w: NDArray[np.float64],
+                     wx: NDArray[np.float64], wz: NDArray[np.float64], out: NDArray[np.float64]) -> None:
+    for j in range(theta.size):
+        _, _, ur, wr, alpha = relative_air_at(math.cos(theta[j]), math.sin(theta[j]), u[j], w[j], wx[j], wz[j])
+        out[0, j], out[1, j], out[2, j], out[3, j] = alpha, math.sqrt(ur * ur + wr * wr), ur, wr
+
+
 def body_to_ground(theta: ArrayLike, a: ArrayLike, b: ArrayLike, *, inverse: bool = False) -> tuple[Any, Any]:
     """Rotate a vector between hull body axes and the ground frame.
 
@@ -281,14 +301,16 @@ def air_data(state: ArrayLike, wind: ArrayLike) -> tuple[Any, Any, Any, Any]:
     ``(W_X, W_Z)`` m/s (``W_Z > 0`` is an up-gust). ``u_rel, w_rel`` are the body-axis components
     of the hull's velocity relative to the air; ``alpha = atan2(w_rel, u_rel)`` in rad and the
     airspeed ``U`` in m/s. A hull at rest in a horizontal wind has ``alpha = theta``; an up-gust
-    raises ``alpha``.
+    raises ``alpha``. States and winds broadcast (:func:`relative_air_at` at each).
     """
     state = np.asarray(state, dtype=float)
     wind = np.asarray(wind, dtype=float)
-    theta, u, w = state[2], state[3], state[4]
-    wu, ww = body_to_ground(theta, wind[0], wind[1], inverse=True)
-    ur, wr = u - wu, w - ww
-    return np.arctan2(wr, ur), np.hypot(ur, wr), ur, wr
+    arrays = np.broadcast_arrays(state[2], state[3], state[4], wind[0], wind[1])
+    flat = [np.ascontiguousarray(v).ravel() for v in arrays]
+    out = np.empty((4, flat[0].size))
+    _air_data_points(*flat, out)
+    alpha, airspeed, ur, wr = (v.reshape(arrays[0].shape)[()] for v in out)  # [()]: a scalar for one state
+    return alpha, airspeed, ur, wr
 
 
 # ---------------------------------------------------------------------------------------------
@@ -310,9 +332,8 @@ def loads_at(h: NDArray[np.float64], th: float, u: float, w: float, q: float, wx
     Moments use ``(r x F)_y = r_z F_x - r_x F_z`` (positive nose-up) with ``r`` from the CM.
     """
     c, s = math.cos(th), math.sin(th)
-    wu, ww = rotate(c, s, wx, wz, True)  # the wind in body axes
-    ur, wr = u - wu, w - ww  # hull velocity relative to the air (Eq. 19-20)
-    cn, ca, cm = coefficients_at(h, math.atan2(wr, ur) * _DEG)
+    _, _, ur, wr, alpha = relative_air_at(c, s, u, w, wx, wz)  # hull velocity relative to the air (Eq. 19-20)
+    cn, ca, cm = coefficients_at(h, alpha * _DEG)
     airspeed2 = ur * ur + wr * wr
     qs = 0.5 * rho * airspeed2 * h[H_AREA]  # q0 S
     aa, nn, m0 = ca * qs, cn * qs, cm * qs * h[H_LENGTH]  # A, N at the nose; M0 about the nose
@@ -398,9 +419,8 @@ def jacobian_into(h: NDArray[np.float64], X: NDArray[np.float64], wx: float, wz:
     """Analytic Jacobian of :func:`derivative_into` into ``js`` (6, 6), ``jf`` (6, 2), ``jw`` (6, 2)."""
     th, u, w, q = X[2], X[3], X[4], X[5]
     c, s = math.cos(th), math.sin(th)
-    wu, ww = rotate(c, s, wx, wz, True)
-    ur, wr = u - wu, w - ww
-    a_raw = math.atan2(wr, ur) * _DEG
+    wu, ww, ur, wr, alpha = relative_air_at(c, s, u, w, wx, wz)
+    a_raw = alpha * _DEG
     inside = 1.0 if h[H_ALPHA_MIN] < a_raw < h[H_ALPHA_MAX] else 0.0
     cn, ca, cmo = coefficients_at(h, a_raw)
     a_deg = min(max(a_raw, h[H_ALPHA_MIN]), h[H_ALPHA_MAX])

@@ -54,6 +54,7 @@ from .cable import (
     anchor_rows,
     box_rows_into,
     cable_band_into,
+    end_force_at,
     environment_into,
     ground_base_into,
     ground_terms_into,
@@ -174,7 +175,7 @@ def _evaluate(spec: SolverSpec, work: StepWork, z: Array, Y_old: Array, X_old: A
         rho = density_at(atmosphere, X[1])
         tension, d_tension = terms[n_nodes - 1, T_T], terms[n_nodes - 1, T_DT]
         phi = Y[n_nodes - 1, PHI]
-        fx, fz = -tension * math.cos(phi), -tension * math.sin(phi)
+        fx, fz = end_force_at(tension, phi, True)
         hull_inputs[_WX], hull_inputs[_WZ], hull_inputs[_RHO] = wx, wz, rho
         hull_inputs[_FX], hull_inputs[_FZ], hull_inputs[_T_TOP], hull_inputs[_DT_TOP] = fx, fz, tension, d_tension
         derivative_into(h, X, wx, wz, rho, fx, fz, f_new)
@@ -303,7 +304,8 @@ def _old_level_into(spec: SolverSpec, work: StepWork, Y_old: Array, X_old: Array
         rho = density_at(atmosphere, X_old[1])
         tension = terms[n_nodes - 1, T_T]
         phi = Y_old[n_nodes - 1, PHI]
-        derivative_into(h, X_old, wx, wz, rho, -tension * math.cos(phi), -tension * math.sin(phi), f_old)
+        fx, fz = end_force_at(tension, phi, True)
+        derivative_into(h, X_old, wx, wz, rho, fx, fz, f_old)
 
 
 @compiled

@@ -51,6 +51,7 @@ from .cable import (
     _constitutive_into,
     constitutive_at,
     drift_correction_into,
+    end_force_at,
     grounded_length,
     positions_into,
 )
@@ -58,6 +59,7 @@ from .hull import (
     HullModel,
     confluence_point_at,
     hull_lowest_point_at,
+    relative_air_at,
     rotate,
     trim,
 )
@@ -203,27 +205,28 @@ def _run_recorded(spec: SolverSpec, work: StepWork, history: tuple, state: Array
 # The layout of :func:`telemetry_into`'s output: first what is reported but not checked (it follows from
 # the checked numbers and the wind), then the numbers :func:`tether_sim.messages.check_telemetry` checks,
 # contiguous, so that one pass finds a non-finite one.
-_T_WIND_BODY = 0  # the wind at the hull in body axes (x forward, z down), m/s: alpha is formed in Python
-_T_CONFLUENCE = 2  # confluence point (x, z), m
-_T_WIND_HULL = 4  # wind at the hull (x, z), m/s
-_T_WIND_ANCHOR = 6  # wind at the anchor (x, z), m/s
-_T_CHECKED = 8  # from here on: checked for finiteness
-_T_HULL = 8  # the six hull states (x, z, theta, u, w, q)
-_T_HULL_VELOCITY = 14  # mass-centre velocity in the ground frame (x, z), m/s
-_T_FORCE_HULL = 16  # force of the tether on the hull (x, z), N
-_T_FORCE_ANCHOR = 18  # force of the tether on the anchor (x, z), N
-_T_NODES = 20  # then N node tensions (N), then N (x, z) node positions (m), anchor first
+_T_ALPHA = 0  # the hull's angle of attack, rad (hull.relative_air_at)
+_T_CONFLUENCE = 1  # confluence point (x, z), m
+_T_WIND_HULL = 3  # wind at the hull (x, z), m/s
+_T_WIND_ANCHOR = 5  # wind at the anchor (x, z), m/s
+_T_CHECKED = 7  # from here on: checked for finiteness
+_T_HULL = 7  # the six hull states (x, z, theta, u, w, q)
+_T_HULL_VELOCITY = 13  # mass-centre velocity in the ground frame (x, z), m/s
+_T_FORCE_HULL = 15  # force of the tether on the hull (x, z), N
+_T_FORCE_ANCHOR = 17  # force of the tether on the anchor (x, z), N
+_T_NODES = 19  # then N node tensions (N), then N (x, z) node positions (m), anchor first
 
 
 @compiled
 def telemetry_into(state: Array, n_cable: int, c: Array, h: Array, wind: WindKernel, t: float, x: Array,
                    z: Array, points: Array, winds: Array, out: Array) -> int:
     """What :class:`~tether_sim.telemetry.Telemetry` reports of the level ``state = [Y, X]`` at ``t`` (s),
-    in ``out`` (layout: the ``_T_*`` offsets; ``8 + 12 + 3N`` numbers, SI units, ground frame).
+    in ``out`` (layout: the ``_T_*`` offsets; ``7 + 12 + 3N`` numbers, SI units, ground frame).
 
     The physics is the existing helpers' (:func:`~tether_sim.cable.positions_into`,
     :func:`~tether_sim.hull.confluence_point_at`,
-    :func:`~tether_sim.hull.rotate`, :func:`~tether_sim.wind.kernel.winds_into`), called once per step
+    :func:`~tether_sim.hull.rotate`, :func:`~tether_sim.hull.relative_air_at`,
+    :func:`~tether_sim.wind.kernel.winds_into`), called once per step
     instead of through their array wrappers; the node tensions must be in ``out`` already (the caller
     runs :func:`~tether_sim.cable._constitutive_into`, the very compiled loop of
     :func:`~tether_sim.cable.constitutive`: inlined here, the tension law could round differently under
@@ -239,7 +242,7 @@ def telemetry_into(state: Array, n_cable: int, c: Array, h: Array, wind: WindKer
     points[0, 0], points[0, 1], points[1, 0], points[1, 1] = X[0], 0.0, X[1], 0.0
     winds_into(wind, points[0], points[1], t, -1, winds[0], winds[1])
     cos_th, sin_th = math.cos(X[2]), math.sin(X[2])
-    out[_T_WIND_BODY], out[_T_WIND_BODY + 1] = rotate(cos_th, sin_th, winds[0, 0], winds[1, 0], True)
+    out[_T_ALPHA] = relative_air_at(cos_th, sin_th, X[3], X[4], winds[0, 0], winds[1, 0])[4]
     ct_x, ct_z, _, _ = confluence_point_at(h, X)
     out[_T_CONFLUENCE], out[_T_CONFLUENCE + 1] = ct_x, ct_z
     out[_T_WIND_HULL], out[_T_WIND_HULL + 1] = winds[0, 0], winds[1, 0]
@@ -249,10 +252,8 @@ def telemetry_into(state: Array, n_cable: int, c: Array, h: Array, wind: WindKer
     out[_T_HULL_VELOCITY], out[_T_HULL_VELOCITY + 1] = rotate(cos_th, sin_th, X[3], X[4], False)
     tensions = out[_T_NODES:_T_NODES + nodes]  # filled by the caller (cable._constitutive_into)
     # the ends' own tension along their own tangent: on the hull -T t_top, on the anchor +T_0 t_0
-    out[_T_FORCE_HULL] = -tensions[top] * math.cos(Y[top, PHI])
-    out[_T_FORCE_HULL + 1] = -tensions[top] * math.sin(Y[top, PHI])
-    out[_T_FORCE_ANCHOR] = tensions[0] * math.cos(Y[0, PHI])
-    out[_T_FORCE_ANCHOR + 1] = tensions[0] * math.sin(Y[0, PHI])
+    out[_T_FORCE_HULL], out[_T_FORCE_HULL + 1] = end_force_at(tensions[top], Y[top, PHI], True)
+    out[_T_FORCE_ANCHOR], out[_T_FORCE_ANCHOR + 1] = end_force_at(tensions[0], Y[0, PHI], False)
     base = _T_NODES + nodes
     for j in range(nodes):
         out[base + 2 * j], out[base + 2 * j + 1] = x[j], z[j]
@@ -648,8 +649,6 @@ class CoupledSystem:
                              self._wind_values, out)
         v = out[:_T_NODES].tolist()  # Python floats, as the tuples of Telemetry carry them
         u, w = v[_T_HULL + 3], v[_T_HULL + 4]
-        # alpha = atan2(w_rel, u_rel) from the relative body velocity (tether_sim.hull.air_data)
-        alpha = math.atan2(w - v[_T_WIND_BODY + 1], u - v[_T_WIND_BODY])
         tensions = out[_T_NODES : _T_NODES + nodes]
         telemetry = Telemetry(
             time_s=t,
@@ -658,7 +657,7 @@ class CoupledSystem:
             hull_velocity_mps=(v[_T_HULL_VELOCITY], v[_T_HULL_VELOCITY + 1]),
             pitch_rate_radps=v[_T_HULL + 5],
             body_velocity_mps=(u, w),
-            alpha_deg=math.degrees(alpha),
+            alpha_deg=math.degrees(v[_T_ALPHA]),
             confluence_point_m=(v[_T_CONFLUENCE], v[_T_CONFLUENCE + 1]),
             tether_force_on_hull_N=(v[_T_FORCE_HULL], v[_T_FORCE_HULL + 1]),
             tether_force_on_anchor_N=(v[_T_FORCE_ANCHOR], v[_T_FORCE_ANCHOR + 1]),
