@@ -121,6 +121,12 @@ class GroundContact:
             t -= (t**3 - 0.5 * t**4 - ratio / self.onset) / (3.0 * t**2 - 2.0 * t**3)
         return t * self.onset
 
+    def surface(self, weight_per_length: float) -> float:
+        """Height (m, relative to the anchor) of the contact surface, where the ground's force begins: the ground
+        level plus the static deflection, so that a tether of weight ``w`` (N/m) resting on the ground sits at
+        the ground level. The one definition (the compiled code reads it from ``C_GROUND_SURFACE``)."""
+        return self.height + self.static_deflection(weight_per_length)
+
     def potential(self, penetration: Array) -> Array:
         """Contact energy (J per metre of tether) stored at ``penetration`` (m): ``k_g`` times the integral of r."""
         p = np.maximum(np.asarray(penetration, dtype=float), 0.0)
@@ -201,7 +207,7 @@ class CableProperties:
                 0.0 if g is None else g.damping,
                 0.0 if g is None else g.friction_coefficient,
                 1.0 if g is None else g.friction_velocity,
-                0.0 if g is None else g.static_deflection(self.weight_per_length),
+                0.0 if g is None else g.surface(self.weight_per_length),
                 self.ds, 0.0, 0.0,  # the old level's spacing and both levels' reel speeds: a fixed length
                 float(self.nodes),
                 self.length,
@@ -237,9 +243,10 @@ SLACK_SWITCH_STRAIN = 2.0e-5
 
 # Indices of CableProperties.constants(), the tether as compiled code sees it.
 C_DS, C_MASS, C_WEIGHT, C_EA, C_DRAG_T, C_DRAG_N, C_FLOOR, C_SLACK = range(8)
-# ... and the ground (GroundContact; C_GROUND = 0: no ground; C_GROUND_REST: the static deflection, m)
+# ... and the ground (GroundContact; C_GROUND = 0: no ground; C_GROUND_SURFACE: the contact surface's height, m,
+# GroundContact.surface)
 C_GROUND, C_GROUND_HEIGHT, C_GROUND_K, C_GROUND_ONSET, C_GROUND_C, C_GROUND_MU, C_GROUND_VF = range(8, 15)
-C_GROUND_REST = 15
+C_GROUND_SURFACE = 15
 # ... and the winch (docs/model.md §1.5): a step's old level has spacing C_DS_OLD and reel speed C_REEL_OLD (m/s),
 # its new level C_DS and C_REEL_NEW. A solver's own copy of the constants carries them (step.StepSolver.reel_to);
 # CableProperties.constants() itself is the fixed length, C_DS_OLD = C_DS and no reeling.
@@ -388,7 +395,7 @@ def grounded_length(c: Array, z: Array) -> float:
     :func:`ground_terms_into`). 0 without a ground. ``z``: node heights above the anchor (m)."""
     if c[C_GROUND] == 0.0:
         return 0.0
-    surface = c[C_GROUND_HEIGHT] + c[C_GROUND_REST]
+    surface = c[C_GROUND_SURFACE]
     n = z.size
     total = 0.0
     for j in range(1, n):
@@ -483,7 +490,7 @@ def ground_force_at(c: Array, height: float, z_dot: float, x_dot: float) -> tupl
     """
     if c[C_GROUND] == 0.0:
         return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
-    p = c[C_GROUND_HEIGHT] + c[C_GROUND_REST] - height
+    p = c[C_GROUND_SURFACE] - height
     if p <= 0.0:
         return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
     delta = c[C_GROUND_ONSET]

@@ -32,9 +32,11 @@ from numpy.typing import NDArray
 from .hull import air_data, body_to_ground
 from .messages import ERROR, OK, WARN, DiagnosticStatus, NonFiniteError, check_telemetry
 from .params import Params
+from .step import HULL_STATES
 from .system import (
     RECORD_COLUMNS,
     ROW_GROUNDED_LENGTH,
+    ROW_HULL,
     ROW_LOWEST_NODE,
     ROW_TIME,
     RUN_CONVERGED,
@@ -518,7 +520,7 @@ class Simulation:
         r = {name: rows[:, i] for i, name in enumerate(RECORD_COLUMNS)}
         t = r["t_s"]
         wind_x, wind_z = wind_at_times(self.wind.kernel(), r["x_m"], r["z_m"], t)
-        alpha = air_data(rows[:, 1:7].T, np.vstack((wind_x, wind_z)))[0]
+        alpha = air_data(rows[:, ROW_HULL:ROW_HULL + HULL_STATES].T, np.vstack((wind_x, wind_z)))[0]
         vx, vz = body_to_ground(r["theta_rad"], r["u_mps"], r["w_mps"])
         values = {
             "pitch_deg": np.degrees(r["theta_rad"]),

@@ -457,8 +457,7 @@ def _on_ground(props: CableProperties, shape: StaticShape) -> bool:
     """True when a node of a free shape lies below the contact surface (the ground would act on it)."""
     if props.ground is None:
         return False
-    surface = props.ground.height + props.ground.static_deflection(props.weight_per_length)
-    return bool(np.min(shape.z[1:]) < surface)
+    return bool(np.min(shape.z[1:]) < props.ground.surface(props.weight_per_length))
 
 
 def _check_strain(shape: StaticShape) -> None:
