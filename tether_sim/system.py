@@ -514,8 +514,9 @@ class CoupledSystem:
         """Measure the gap (m) between the confluence point and the integrated top node (:attr:`top_gap`,
         its largest :attr:`top_gap_max`); the top's velocity correction (m/s,
         :func:`tether_sim.cable.drift_correction_into`)."""
-        # the compiled pieces called one by one, as the Python layers call them (in one compiled function
-        # their inlined arithmetic may contract differently under fast-math: tether_sim.jit.FAST_MATH)
+        # the compiled pieces called one by one from Python, each its own compiled entry: in one compiled function
+        # (the recorded run's _drift_into) their inlined arithmetic may contract differently under fast-math
+        # (tether_sim.jit.FAST_MATH), and this step is held bit for bit to the steps the wrappers take
         ct_x, ct_z, _, _ = confluence_point_at(self._hull_constants, self._state[self._n_cable :])
         x, z = self._positions_x, self._positions_z
         positions_into(self.Y, self._cable_constants[C_DS], x, z)
