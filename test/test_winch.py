@@ -23,6 +23,7 @@ from tether_checks import StepAssembly, central_difference_jacobian, random_leve
 
 from tether_sim.cable import (
     CableProperties,
+    CableSolverError,
     strain_for_tension,
     uniform_wind,
 )
@@ -413,3 +414,25 @@ def test_the_shipped_example_profile_is_valid_and_within_the_limits() -> None:
     profile = WinchProfile.from_csv(Path(__file__).resolve().parent.parent / "docs" / "examples" / "winch_profile.csv")
     assert np.max(np.abs(profile.speeds_mps)) <= load_params().winch.max_speed
     assert profile.speed_at(50.0) == -1.5 and profile.speed_at(200.0) == 1.0
+
+
+def test_a_reeled_step_that_fails_part_way_leaves_the_winch_as_it_was() -> None:
+    """A subdivided step whose first half converges (the tether paid out by half the step's length) and whose
+    second half cannot (a top velocity that is not a number) fails as a whole: the state, the time and the
+    winch's constants (deployed length, spacing, reel speeds) are those from before the step, not the first
+    half's."""
+    params = load_params(overrides={"tether.nodes": 11, "sim.max_subdivisions": 2, "sim.below_anchor": "warn"})
+    props = CableProperties.from_params(params)
+    Y = np.zeros((props.nodes, 4))
+    Y[:, 2], Y[:, 3] = 0.8, 1e-3
+    tether = Tether(Y, params, props=props)
+    before = tether.solver.reel_snapshot(), tether.Y.copy()
+
+    def top_velocity(t: float) -> np.ndarray:  # calm up to the step's middle, then no velocity at all
+        return np.zeros(2) if t <= 0.05 + 1e-12 else np.array([np.nan, 0.0])
+
+    with pytest.raises(CableSolverError, match="did not converge"):
+        tether.step(0.1, top_velocity, reel=(props.length + 0.05, 0.5))
+    assert tether.stats.subdivisions == 2  # the whole step, then its failing second half, halved
+    assert tether.solver.reel_snapshot() == before[0] and tether.length == props.length
+    assert np.array_equal(tether.Y, before[1]) and tether.time == 0.0

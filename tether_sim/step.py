@@ -665,6 +665,21 @@ class StepSolver:
         levels, steps, count, _ = self.history
         levels[:], steps[:], count[0] = saved
 
+    def subdivide(self, current: Array, leaf: Callable[[float, float], None], t_old: float, t_new: float,
+                  max_subdivisions: int, failed: StepFailureError | None = None) -> None:
+        """:func:`advance_subdivided` of the step ``t_old -> t_new`` (s) with ``leaf`` (which advances ``current``,
+        the flat level, through :meth:`advance`), counted in :attr:`stats`. If it fails, ``current``, the
+        predictor's history and the winch's constants are put back as they were before it (a half that
+        converged before a later one failed changed them) and the :class:`StepFailureError` passed on."""
+        saved = current.copy(), self.saved_history(), self.reel_snapshot()
+        try:
+            advance_subdivided(leaf, t_old, t_new, max_subdivisions, self.stats, failed)
+        except StepFailureError:
+            current[:] = saved[0]
+            self.restore_history(saved[1])
+            self.restore_reel(saved[2])
+            raise
+
     def advance(self, current: Array, t_old: float, t_new: float, velocity: Array, wind: WindKernel,
                 reel: ReelSegment | None = None) -> None:
         """One step of the flat level ``current`` (``[Y, X]``, changed in place) from ``t_old`` to ``t_new`` (s).

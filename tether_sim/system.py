@@ -75,7 +75,6 @@ from .step import (
     StepSolver,
     StepWork,
     advance_reeled,
-    advance_subdivided,
 )
 from .telemetry import Telemetry
 from .wind import MeanWind, WindField, WindKernel, WindModel
@@ -485,7 +484,7 @@ class CoupledSystem:
 
         The step itself is :func:`tether_sim.step.advance_reeled` (compiled), called here directly; only
         a step that does not converge at once goes through the Python subdivision
-        (:func:`tether_sim.step.advance_subdivided`, on its halves). Raises :class:`CoupledSolverError`;
+        (:meth:`tether_sim.step.StepSolver.subdivide`, on its halves). Raises :class:`CoupledSolverError`;
         the state is then unchanged.
         """
         dt = self.sim.dt if dt is None else float(dt)
@@ -504,7 +503,7 @@ class CoupledSystem:
         self.stats.newton_iterations += int(iterations)
         if converged:
             self.time = t_new
-        else:  # nothing changed (advance_reeled's contract): the halves, through advance_subdivided
+        else:  # nothing changed (advance_reeled's contract): the halves, through StepSolver.subdivide
             self._subdivide(StepFailureError(t_new, int(worst)), t_old, t_new, correction, kernel, segment)
         self.stats.steps += 1
         if row is not None:
@@ -530,18 +529,14 @@ class CoupledSystem:
                    kernel: WindKernel, reel: ReelSegment | None = None) -> None:
         """The whole step failed (``failure``): its halves, each subdivided in turn up to ``sim.max_subdivisions``
         deep in all; restores the state and raises :class:`CoupledSolverError` if that fails."""
-        saved = (self._state.copy(), self.time, self._solver.saved_history(), self._solver.reel_snapshot())
-
         def leaf(a: float, b: float) -> None:
             self._solver.advance(self._state, a, b, correction, kernel, reel)
             self.time = b
 
         try:
-            advance_subdivided(leaf, t_old, t_new, self.sim.max_subdivisions, self.stats, failed=failure)
+            self._solver.subdivide(self._state, leaf, t_old, t_new, self.sim.max_subdivisions, failed=failure)
         except StepFailureError as failed:
-            self._state[:], self.time = saved[0], saved[1]
-            self._solver.restore_history(saved[2])
-            self._solver.restore_reel(saved[3])
+            self.time = t_old
             n = self._n_cable
             where = f"tether node {failed.index // 4}" if failed.index < n else f"hull state {failed.index - n}"
             raise CoupledSolverError("coupled Newton iteration did not converge", failed.time_s, where) from None

@@ -24,7 +24,7 @@ from .cable import (
     top_velocity_rows,
 )
 from .params import Params
-from .step import StepFailureError, StepSolver, advance_subdivided
+from .step import StepFailureError, StepSolver
 from .wind import SteadyWind, WindModel
 
 Array = NDArray[np.float64]
@@ -140,7 +140,7 @@ class Tether:
                                   gap, correction)
             self.top_gap = gap[:2]
         kernel = self.wind.kernel()
-        saved = (self._state.copy(), self.time, self._solver.saved_history())
+        t_start = self.time
 
         def leaf(t_old: float, t_end: float) -> None:
             self._velocity[:] = np.asarray(top_velocity(t_end), float) + correction
@@ -148,10 +148,9 @@ class Tether:
             self.time = t_end
 
         try:
-            advance_subdivided(leaf, self.time, t_new, self.sim.max_subdivisions, self.stats)
+            self._solver.subdivide(self._state, leaf, t_start, t_new, self.sim.max_subdivisions)
         except StepFailureError as failure:
-            self._state[:], self.time = saved[0], saved[1]
-            self._solver.restore_history(saved[2])
+            self.time = t_start
             node = min(failure.index // 4, self.props.nodes - 1)
             raise CableSolverError("box-scheme Newton iteration did not converge", failure.time_s, node) from None
         self.stats.steps += 1
