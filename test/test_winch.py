@@ -19,22 +19,18 @@ import math
 
 import numpy as np
 import pytest
-from tether_checks import central_difference_jacobian, random_levels
+from tether_checks import StepAssembly, central_difference_jacobian, random_levels, tether_solver
 
 from tether_sim.cable import (
     CableProperties,
-    Environment,
-    OldLevel,
-    Tether,
-    banded_jacobian,
-    dense_from_banded,
-    residual,
+    CableSolverError,
     strain_for_tension,
     uniform_wind,
 )
 from tether_sim.params import load_params
 from tether_sim.simulation import Simulation
 from tether_sim.statics import static_between
+from tether_sim.tether import Tether
 from tether_sim.winch import LIMIT_REACHED_M, CommandSourceError, Winch, WinchProfile, joint_command_speed
 
 # --------------------------------------------------------------------------------------------
@@ -213,18 +209,19 @@ def test_a_profile_is_read_from_csv_and_bad_rows_are_named(tmp_path) -> None:
 
 
 def test_reeled_jacobian_matches_finite_differences() -> None:
-    """The convective term's and the exit rows' analytic derivatives: old and new levels of different lengths
-    and reel speeds (paying out at 0.7 m/s, hauling in at 1.1 m/s at the new level)."""
+    """The convective term's and the exit rows' derivatives in the step's own Jacobian (step._jacobian) equal
+    central differences of its own residual: old and new levels of different lengths and reel speeds (paying
+    out at 0.7 m/s, hauling in at 1.1 m/s at the new level), in a uniform wind and a fixed density (what the
+    Jacobian leaves out does not vary)."""
     nodes = 7
-    params = load_params(overrides={"tether.nodes": nodes})
-    props_old = CableProperties.from_params(params, length=900.0)
-    props_new = CableProperties.from_params(params, length=900.04)
-    Y_old, Y_new, env = random_levels(nodes, seed=11)
+    params = load_params(overrides={"tether.nodes": nodes, "atmosphere.model": "fixed"})
+    props = CableProperties.from_params(params, length=900.0)
+    Y_old, Y_new = random_levels(nodes, seed=11)
     dt, theta, velocity = 0.05, 0.55, np.array([1.3, -0.7])
-    old = OldLevel.build(Y_old, env, props_old, theta, reel=0.7)
-    J = dense_from_banded(banded_jacobian(Y_new, old, env, props_new, dt, theta, velocity, reel=-1.1))
-    J_fd = central_difference_jacobian(Y_new, old, env, props_new, dt, theta, velocity, relative_step=1e-6,
-                                       reel=-1.1)
+    solver = tether_solver(props, theta, length_old=900.0, reel_old=0.7, length_new=900.04, reel_new=-1.1)
+    assembly = StepAssembly(solver, Y_old, 0.0, dt, velocity, uniform_wind(10.0, -2.0))
+    J = assembly.jacobian(Y_new)
+    J_fd = central_difference_jacobian(assembly, Y_new, relative_step=1e-6)
     # central differences: O(h^2) truncation and O(eps_machine |R| / h) round-off, ~1e-6 of each column's scale
     column_scale = np.max(np.abs(J_fd), axis=0)
     assert np.max(np.abs(J - J_fd) / column_scale) < 1e-5
@@ -263,12 +260,12 @@ def _flowing_residual(nodes: int, convective: bool) -> float:
     props_new = CableProperties.from_params(params, length=length + FLOW_SPEED * dt)
     Y_old = _flowing_level(props_old, props_old.length, length)
     Y_new = _flowing_level(props_new, props_new.length, length)
-    env = Environment(np.zeros(nodes), np.zeros(nodes), np.zeros(nodes))
     reel = FLOW_SPEED if convective else 0.0
-    old = OldLevel.build(Y_old, env, props_old, 0.5, reel=reel)
     phi_top = Y_new[-1, 2]
     top_velocity = Y_new[-1, 0] * np.array([math.cos(phi_top), math.sin(phi_top)])
-    R = residual(Y_new, old, env, props_new, dt, 0.5, top_velocity, reel=reel)
+    solver = tether_solver(props_old, 0.5, length_old=props_old.length, reel_old=reel, length_new=props_new.length,
+                           reel_new=reel)
+    R = StepAssembly(solver, Y_old, 0.0, dt, top_velocity).residual(Y_new)
     # the equations themselves (momentum rows in N/m, compatibility rows in 1/s), each row type on the scale of
     # its largest term: m c^2 phi_s (the tension times the curvature) and c phi_s
     boxes = R[2:-2].reshape(-1, 4)
@@ -451,3 +448,25 @@ def test_the_shipped_example_profile_is_valid_and_within_the_limits() -> None:
     profile = WinchProfile.from_csv(Path(__file__).resolve().parent.parent / "docs" / "examples" / "winch_profile.csv")
     assert np.max(np.abs(profile.speeds_mps)) <= load_params().winch.max_speed
     assert profile.speed_at(50.0) == -1.5 and profile.speed_at(200.0) == 1.0
+
+
+def test_a_reeled_step_that_fails_part_way_leaves_the_winch_as_it_was() -> None:
+    """A subdivided step whose first half converges (the tether paid out by half the step's length) and whose
+    second half cannot (a top velocity that is not a number) fails as a whole: the state, the time and the
+    winch's constants (deployed length, spacing, reel speeds) are those from before the step, not the first
+    half's."""
+    params = load_params(overrides={"tether.nodes": 11, "sim.max_subdivisions": 2, "sim.below_anchor": "warn"})
+    props = CableProperties.from_params(params)
+    Y = np.zeros((props.nodes, 4))
+    Y[:, 2], Y[:, 3] = 0.8, 1e-3
+    tether = Tether(Y, params, props=props)
+    before = tether.solver.reel_snapshot(), tether.Y.copy()
+
+    def top_velocity(t: float) -> np.ndarray:  # calm up to the step's middle, then no velocity at all
+        return np.zeros(2) if t <= 0.05 + 1e-12 else np.array([np.nan, 0.0])
+
+    with pytest.raises(CableSolverError, match="did not converge"):
+        tether.step(0.1, top_velocity, reel=(props.length + 0.05, 0.5))
+    assert tether.stats.subdivisions == 2  # the whole step, then its failing second half, halved
+    assert tether.solver.reel_snapshot() == before[0] and tether.length == props.length
+    assert np.array_equal(tether.Y, before[1]) and tether.time == 0.0

@@ -47,7 +47,7 @@ Unknowns are ordered node by node, rows anchor-first, so the Jacobian is banded 
 five super-diagonals; it is factored by LU with partial pivoting done node by node on its 6 x 8
 blocks (:func:`tether_sim.newton.box_lu`), never densely.
 
-Wind and air density enter through an :class:`Environment` sampled at the node positions. Node
+Wind and air density are sampled at the node positions (:func:`environment_into`). Node
 positions are not unknowns: they are the trapezoidal integral of ``(1+eps) t`` from the anchor
 (:func:`node_positions`). Each Newton iteration re-samples the environment at the positions of the
 current iterate, so the converged step satisfies the fully coupled discrete equations; the Jacobian
@@ -58,9 +58,7 @@ slower than quadratic convergence when the wind varies in space.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
@@ -69,10 +67,6 @@ from .atmosphere import atmosphere_constants, density_at
 from .jit import compiled, inlined
 from .params import AtmosphereParams, Params
 from .wind import SteadyWind, WindKernel, winds_into
-
-if TYPE_CHECKING:
-    from .step import StepSolver
-    from .wind import WindModel
 
 Array = NDArray[np.float64]
 
@@ -126,6 +120,12 @@ class GroundContact:
         for _ in range(60):  # Newton on t^3 - t^4/2 = ratio/delta, monotone on (0, 1)
             t -= (t**3 - 0.5 * t**4 - ratio / self.onset) / (3.0 * t**2 - 2.0 * t**3)
         return t * self.onset
+
+    def surface(self, weight_per_length: float) -> float:
+        """Height (m, relative to the anchor) of the contact surface, where the ground's force begins: the ground
+        level plus the static deflection, so that a tether of weight ``w`` (N/m) resting on the ground sits at
+        the ground level. The one definition (the compiled code reads it from ``C_GROUND_SURFACE``)."""
+        return self.height + self.static_deflection(weight_per_length)
 
     def potential(self, penetration: Array) -> Array:
         """Contact energy (J per metre of tether) stored at ``penetration`` (m): ``k_g`` times the integral of r."""
@@ -207,7 +207,7 @@ class CableProperties:
                 0.0 if g is None else g.damping,
                 0.0 if g is None else g.friction_coefficient,
                 1.0 if g is None else g.friction_velocity,
-                0.0 if g is None else g.static_deflection(self.weight_per_length),
+                0.0 if g is None else g.surface(self.weight_per_length),
                 self.ds, 0.0, 0.0,  # the old level's spacing and both levels' reel speeds: a fixed length
                 float(self.nodes),
                 self.length,
@@ -243,9 +243,10 @@ SLACK_SWITCH_STRAIN = 2.0e-5
 
 # Indices of CableProperties.constants(), the tether as compiled code sees it.
 C_DS, C_MASS, C_WEIGHT, C_EA, C_DRAG_T, C_DRAG_N, C_FLOOR, C_SLACK = range(8)
-# ... and the ground (GroundContact; C_GROUND = 0: no ground; C_GROUND_REST: the static deflection, m)
+# ... and the ground (GroundContact; C_GROUND = 0: no ground; C_GROUND_SURFACE: the contact surface's height, m,
+# GroundContact.surface)
 C_GROUND, C_GROUND_HEIGHT, C_GROUND_K, C_GROUND_ONSET, C_GROUND_C, C_GROUND_MU, C_GROUND_VF = range(8, 15)
-C_GROUND_REST = 15
+C_GROUND_SURFACE = 15
 # ... and the winch (docs/model.md §1.5): a step's old level has spacing C_DS_OLD and reel speed C_REEL_OLD (m/s),
 # its new level C_DS and C_REEL_NEW. A solver's own copy of the constants carries them (step.StepSolver.reel_to);
 # CableProperties.constants() itself is the fixed length, C_DS_OLD = C_DS and no reeling.
@@ -355,15 +356,6 @@ def strain_for_tension(tension_n: float | Array, props: CableProperties) -> Arra
 # --------------------------------------------------------------------------------------------
 
 
-@dataclass(frozen=True)
-class Environment:
-    """Air density (kg/m^3) and wind (m/s, ground frame) at every node at one time level."""
-
-    density: Array
-    wind_x: Array
-    wind_z: Array
-
-
 @compiled
 def positions_into(Y: Array, ds: float, x: Array, z: Array) -> None:
     """Node positions (m, ground frame, anchor at the origin): trapezoidal integral of (1+eps) t ds."""
@@ -381,6 +373,21 @@ def positions_into(Y: Array, ds: float, x: Array, z: Array) -> None:
 
 
 @compiled
+def drift_correction_into(target_x: float, target_z: float, top_x: float, top_z: float, correction_time: float,
+                          gap: Array, correction: Array) -> None:
+    """The top's drift correction: node positions are integrated from the anchor, so the integrated top
+    drifts slowly from the point it follows at ``(target_x, target_z)`` (m, ground frame); its velocity is
+    corrected by ``gap / correction_time`` (m/s, ``sim.position_correction_time`` in s).
+
+    ``gap`` (3,): the gap (x, z) (m) from the top node at ``(top_x, top_z)`` to the target, and the largest
+    gap's length so far (m, updated); ``correction`` (2,): the velocity correction (m/s, ground frame).
+    """
+    gap[0], gap[1] = target_x - top_x, target_z - top_z
+    gap[2] = max(gap[2], math.hypot(gap[0], gap[1]))
+    correction[0], correction[1] = gap[0] / correction_time, gap[1] / correction_time
+
+
+@compiled
 def grounded_length(c: Array, z: Array) -> float:
     """Unstretched length (m) of tether on the ground: the nodes below the contact surface, each with its
     share of the arc length (``ds``, half at the top; the anchor's half share when node 1 is on the ground
@@ -388,7 +395,7 @@ def grounded_length(c: Array, z: Array) -> float:
     :func:`ground_terms_into`). 0 without a ground. ``z``: node heights above the anchor (m)."""
     if c[C_GROUND] == 0.0:
         return 0.0
-    surface = c[C_GROUND_HEIGHT] + c[C_GROUND_REST]
+    surface = c[C_GROUND_SURFACE]
     n = z.size
     total = 0.0
     for j in range(1, n):
@@ -483,7 +490,7 @@ def ground_force_at(c: Array, height: float, z_dot: float, x_dot: float) -> tupl
     """
     if c[C_GROUND] == 0.0:
         return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
-    p = c[C_GROUND_HEIGHT] + c[C_GROUND_REST] - height
+    p = c[C_GROUND_SURFACE] - height
     if p <= 0.0:
         return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
     delta = c[C_GROUND_ONSET]
@@ -808,106 +815,14 @@ def top_band_into(Y: Array, velocity_x: float, velocity_z: float, ab: Array, dia
 
 
 # --------------------------------------------------------------------------------------------
-# The discrete system of one step, for tests and the statics: residual and banded Jacobian
+# Around the step's rows: the top rows of a given velocity, the banded storage, the row scales, the end forces
 # --------------------------------------------------------------------------------------------
-
-
-@dataclass(frozen=True)
-class OldLevel:
-    """Everything the box equations need from time level k (computed once per step)."""
-
-    Y: Array
-    space_and_source: Array  # (N-1, 4): (1-theta) [K_old (Y_b - Y_a)/ds + (F_a + F_b)/2]
-    height: Array  # (N,) m: node heights above the anchor
-    reel: float = 0.0  # m/s: the winch's reel speed at this level (props: its length)
-
-    @classmethod
-    def build(cls, Y: Array, env: Environment, props: CableProperties, theta: float, reel: float = 0.0) -> OldLevel:
-        """The old level ``Y`` of a tether of ``props.length``, reeled at ``reel`` (m/s) at that time."""
-        Y = np.ascontiguousarray(Y, dtype=float)
-        terms = _terms(Y, env, props)
-        rows = np.empty((Y.shape[0] - 1, 4))
-        old_level_rows(Y, terms, props.mass_per_length, props.ds, theta, float(reel), rows,
-                       np.empty(4 * (Y.shape[0] - 1)))
-        _, z = node_positions(Y, props)
-        return cls(Y=Y.copy(), space_and_source=rows, height=z, reel=float(reel))
-
-    def ground_base(self, dt: float, theta: float, reel_new: float = 0.0) -> Array:
-        """Where the new level meets the ground (:func:`ground_base_into`), m."""
-        base = np.empty(self.Y.shape[0])
-        ground_base_into(self.Y, self.height, dt, theta, self.reel, float(reel_new), base)
-        return base
-
-
-def _terms(Y: Array, env: Environment, props: CableProperties, base: Array | None = None,
-           alpha: float = 0.0) -> Array:
-    """Node terms at ``Y``, the ground's share evaluated at ``base + alpha z_dot`` (default: the node heights)."""
-    Y = np.ascontiguousarray(Y, dtype=float)
-    terms = np.empty((Y.shape[0], NODE_TERMS))
-    node_terms_into(
-        Y,
-        *(np.ascontiguousarray(np.broadcast_to(a, Y.shape[:1]), dtype=float) for a in (env.density, env.wind_x,
-                                                                                         env.wind_z)),
-        props.constants(), terms,
-    )
-    if base is None:
-        base = node_positions(Y, props)[1]
-    ground_terms_into(Y, np.ascontiguousarray(base, dtype=float), float(alpha), props.constants(), True, terms)
-    return terms
-
-
-def _new_level_terms(Y: Array, old: OldLevel, env: Environment, props: CableProperties, dt: float,
-                     theta: float, reel: float) -> Array:
-    return _terms(Y, env, props, old.ground_base(dt, theta, reel), theta * dt)
 
 
 def top_velocity_rows(Y_top: Array, velocity: Array) -> Array:
     """Top boundary rows: cable velocity minus the prescribed ground velocity in the node's axes."""
     return np.array(top_rows(np.ascontiguousarray(Y_top, dtype=float).reshape(1, 4), float(velocity[0]),
                              float(velocity[1])))
-
-
-def residual(
-    Y: Array,
-    old: OldLevel,
-    env: Environment,
-    props: CableProperties,
-    dt: float,
-    theta: float,
-    top_velocity: Array,
-    reel: float = 0.0,
-) -> Array:
-    """The 4N equations of one step (anchor rows, box rows, top rows), for the new level ``Y`` of a tether of
-    ``props.length`` reeled at ``reel`` (m/s) at the new time (``old``: the old level, with its own)."""
-    Y = np.ascontiguousarray(Y, dtype=float)
-    n = 4 * props.nodes
-    R = np.empty(n)
-    R[0], R[1] = anchor_rows(Y, float(reel))
-    terms = _new_level_terms(Y, old, env, props, dt, theta, float(reel))
-    box_rows_into(Y, old.Y, terms, old.space_and_source, props.mass_per_length, props.ds, dt, theta, float(reel), R,
-                  2)
-    R[n - 2], R[n - 1] = top_rows(Y, float(top_velocity[0]), float(top_velocity[1]))
-    return R
-
-
-def banded_jacobian(
-    Y: Array,
-    old: OldLevel,
-    env: Environment,
-    props: CableProperties,
-    dt: float,
-    theta: float,
-    top_velocity: Array,
-    reel: float = 0.0,
-) -> Array:
-    """The full 4N x 4N Jacobian in LAPACK banded storage (11 x 4N), ``ab[5 + i - j, j] = J[i, j]`` (of
-    :func:`residual`, same arguments)."""
-    Y = np.ascontiguousarray(Y, dtype=float)
-    ab = np.zeros((BANDS[0] + BANDS[1] + 1, 4 * props.nodes))
-    terms = _new_level_terms(Y, old, env, props, dt, theta, float(reel))
-    cable_band_into(Y, old.Y, terms, props.mass_per_length, props.ds, dt, theta, float(reel), ab, BANDS[1])
-    top_band_into(Y, float(top_velocity[0]), float(top_velocity[1]), ab, BANDS[1])
-    return ab
 
 
 def dense_from_banded(ab: Array, bands: tuple[int, int] = BANDS) -> Array:
@@ -934,151 +849,17 @@ def residual_scale_into(mass: float, dt: float, out: Array) -> None:
     out[2 + 4 * boxes] = out[3 + 4 * boxes] = 1.0
 
 
-def residual_scale(props: CableProperties, dt: float) -> Array:
-    """Row weights that turn the residual into the same units as the scaled update."""
-    out = np.empty(4 * props.nodes)
-    residual_scale_into(props.mass_per_length, dt, out)
-    return out
+@compiled
+def end_force_at(tension_n: float, phi: float, top: bool) -> tuple[float, float]:
+    """Force (N, ground frame) of the tether on what holds one of its ends, from that end's own tension
+    (N) and tangent angle ``phi`` (rad): on the body at the top (``top``), ``-T t``; on the anchor/winch, ``+T t``."""
+    sign = -1.0 if top else 1.0
+    return sign * tension_n * math.cos(phi), sign * tension_n * math.sin(phi)
 
 
 def end_forces(Y: Array, props: CableProperties) -> tuple[Array, Array]:
     """Forces (N, ground frame) of the tether on what holds its ends: on the body at the top,
-    ``-T_top t_top``, and on the anchor/winch, ``+T_0 t_0`` (each end's own tension and tangent)."""
-    T_top, T_anchor = tension(Y[[-1, 0], EPS], props)
-    top = -T_top * np.array([math.cos(Y[-1, PHI]), math.sin(Y[-1, PHI])])
-    anchor = T_anchor * np.array([math.cos(Y[0, PHI]), math.sin(Y[0, PHI])])
-    return top, anchor
-
-
-# --------------------------------------------------------------------------------------------
-# The tether: state, step, subdivision
-# --------------------------------------------------------------------------------------------
-
-
-class Tether:
-    """The dynamic tether: owns its state ``Y`` (N x 4) and advances it by the box method.
-
-    The anchor is pinned at the origin. The top follows a point whose ground-frame velocity is
-    prescribed; because node positions are integrated, not solved for, the integrated top slowly
-    drifts from that point, so when the point's position is also given the top velocity is
-    corrected by ``gap / sim.position_correction_time`` (the gap of the previous level). The gap
-    is measured and kept in :attr:`top_gap`. ``wind``: a :class:`~tether_sim.wind.WindModel`
-    (default: calm air). The step is :func:`tether_sim.step.implicit_step`, compiled.
-    """
-
-    def __init__(
-        self,
-        Y0: Array,
-        params: Params,
-        wind: WindModel | None = None,
-        time: float = 0.0,
-        props: CableProperties | None = None,
-    ) -> None:
-        # step.py assembles the step from this module's box rows, so it imports cable: import it here
-        from .step import StepSolver
-
-        self.props = props if props is not None else CableProperties.from_params(params)
-        if Y0.shape != (self.props.nodes, 4):
-            raise ValueError(f"state shape {Y0.shape}: expected ({self.props.nodes}, 4)")
-        if not np.all(np.isfinite(Y0)):
-            raise ValueError("initial tether state contains non-finite values")
-        self.sim = params.sim
-        self.wind = wind if wind is not None else SteadyWind(0.0, 0.0)
-        self._state = np.array(Y0, dtype=float).ravel()  # the flat level the compiled step advances
-        self.time = float(time)
-        self.top_gap = np.zeros(2)
-        self._solver = StepSolver(self.props, self.sim.theta, self.sim.newton_tolerance,
-                                  self.sim.newton_max_iterations)
-        self.stats = self._solver.stats
-        self._velocity = np.zeros(2)
-
-    @property
-    def state(self) -> Array:
-        """The flat level ``[Y_0 .. Y_{N-1}]`` the compiled step advances (a view)."""
-        return self._state
-
-    @property
-    def solver(self) -> StepSolver:
-        """The step's work space and predictor history (:class:`tether_sim.step.StepSolver`)."""
-        return self._solver
-
-    @property
-    def Y(self) -> Array:
-        """The state (N x 4, a view: changing it changes the tether)."""
-        return self._state.reshape(-1, 4)
-
-    @Y.setter
-    def Y(self, value: Array) -> None:
-        self._state[:] = np.asarray(value, dtype=float).ravel()
-
-    # -- observation ---------------------------------------------------------------------
-    @property
-    def length(self) -> float:
-        """Deployed unstretched length (m): ``props.length`` until a winch reels it (:meth:`step`'s ``reel``)."""
-        return self._solver.length
-
-    def positions(self) -> tuple[Array, Array]:
-        """Node positions (m, ground frame)."""
-        x, z = np.empty(self.props.nodes), np.empty(self.props.nodes)
-        positions_into(np.ascontiguousarray(self.Y), self._solver.spec.cable[C_DS], x, z)
-        return x, z
-
-    def tensions(self) -> Array:
-        """Tension at every node (N), anchor first."""
-        return tension(self.Y[:, EPS], self.props)
-
-    def top_force_on_body(self) -> Array:
-        """Force (N, ground frame) the tether exerts on the body at its top: -T t_top."""
-        return end_forces(self.Y, self.props)[0]
-
-    def anchor_force_on_ground(self) -> Array:
-        """Force (N, ground frame) the tether exerts on the anchor/winch: +T t_anchor."""
-        return end_forces(self.Y, self.props)[1]
-
-    def set_top_velocity(self, velocity: Array) -> None:
-        """Give the top node a ground-frame velocity now (start a prescribed motion without a jump)."""
-        self.Y[-1, :2] = 0.0
-        self.Y[-1, :2] = -top_velocity_rows(self.Y[-1], np.asarray(velocity, float))
-
-    # -- stepping ------------------------------------------------------------------------
-    def step(
-        self,
-        dt: float,
-        top_velocity: Callable[[float], Array],
-        top_target: Callable[[float], Array] | None = None,
-        reel: tuple[float, float] | None = None,
-    ) -> None:
-        """Advance by ``dt`` (s).
-
-        ``top_velocity(t)`` is the ground-frame velocity (m/s) of the point the top follows;
-        ``top_target(t)`` (optional) its position (m, ground frame) for the drift correction.
-        ``reel``: a winch's deployed length (m) and reel speed (m/s) at the end of the step, the speed
-        linear in time over it (None: the length stays; docs/model.md §1.5).
-        Raises :class:`CableSolverError` if the step fails after ``sim.max_subdivisions`` halvings;
-        the state is then unchanged.
-        """
-        from .step import StepFailureError, advance_subdivided
-
-        t_new = self.time + dt
-        segment = self._solver.reel_segment(self.time, t_new, reel)  # each leaf's advance sets its constants
-        correction = np.zeros(2)
-        if top_target is not None:
-            x, z = self.positions()
-            self.top_gap = np.asarray(top_target(self.time), float) - np.array([x[-1], z[-1]])
-            correction = self.top_gap / self.sim.position_correction_time
-        kernel = self.wind.kernel()
-        saved = (self._state.copy(), self.time, self._solver.saved_history())
-
-        def leaf(t_old: float, t_end: float) -> None:
-            self._velocity[:] = np.asarray(top_velocity(t_end), float) + correction
-            self._solver.advance(self._state, t_old, t_end, self._velocity, kernel, segment)
-            self.time = t_end
-
-        try:
-            advance_subdivided(leaf, self.time, t_new, self.sim.max_subdivisions, self.stats)
-        except StepFailureError as failure:
-            self._state[:], self.time = saved[0], saved[1]
-            self._solver.restore_history(saved[2])
-            node = min(failure.index // 4, self.props.nodes - 1)
-            raise CableSolverError("box-scheme Newton iteration did not converge", failure.time_s, node) from None
-        self.stats.steps += 1
+    ``-T_top t_top``, and on the anchor/winch, ``+T_0 t_0`` (:func:`end_force_at`)."""
+    T_top, T_anchor = (float(t) for t in tension(Y[[-1, 0], EPS], props))
+    return (np.array(end_force_at(T_top, float(Y[-1, PHI]), True)),
+            np.array(end_force_at(T_anchor, float(Y[0, PHI]), False)))

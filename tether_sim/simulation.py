@@ -29,17 +29,23 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from .cable import C_GROUND_HEIGHT
-from .hull import air_data, body_to_ground, hull_lowest_point_at
+from .hull import air_data, body_to_ground
 from .messages import ERROR, OK, WARN, DiagnosticStatus, NonFiniteError, check_telemetry
 from .params import Params
+from .step import HULL_STATES
 from .system import (
     RECORD_COLUMNS,
+    ROW_GROUNDED_LENGTH,
+    ROW_HULL,
+    ROW_HULL_CLEARANCE,
+    ROW_LOWEST_NODE,
+    ROW_TIME,
     RUN_CONVERGED,
     RUN_HULL_STRUCK,
     CoupledSolverError,
     CoupledSystem,
     TrimState,
+    hull_clearance_at,
     solve_trim,
 )
 from .telemetry import Telemetry
@@ -92,9 +98,6 @@ ground (:func:`tether_sim.hull.hull_lowest_point_at`: zero or less ends the run,
 PROGRESS_STEPS = 2000
 """Steps a recorded run takes in compiled code between two progress reports."""
 
-_LOWEST = RECORD_COLUMNS.index("lowest_node_m")
-_GROUNDED = RECORD_COLUMNS.index("grounded_length_m")
-_HULL_CLEARANCE = RECORD_COLUMNS.index("hull_clearance_m")
 
 
 class GroundClearanceError(RuntimeError):
@@ -292,13 +295,13 @@ class Simulation:
         system.step(dt, row, reel=(motion.length_m, motion.speed_mps) if moving else None)
         winch.accept(motion)
         # one level: the ground policy on its scalars (the batch form costs a dozen numpy calls a step)
-        lowest = float(row[_LOWEST])
-        grounded = float(row[_GROUNDED])
+        lowest = float(row[ROW_LOWEST_NODE])
+        grounded = float(row[ROW_GROUNDED_LENGTH])
         below = lowest < 0.0
         self._book_ground(lowest, system.time - t_old if grounded > 0.0 else 0.0, grounded, grounded,
-                          int(below), -lowest if below else 0.0, float(row[0]), -lowest)
-        clearance = float(row[_HULL_CLEARANCE])
-        self._book_hull(clearance, float(row[0]))
+                          int(below), -lowest if below else 0.0, float(row[ROW_TIME]), -lowest)
+        clearance = float(row[ROW_HULL_CLEARANCE])
+        self._book_hull(clearance, float(row[ROW_TIME]))
         if clearance <= 0.0:
             raise HullStrikeError.from_row(row)
 
@@ -358,8 +361,7 @@ class Simulation:
         """The height (m) of the hull's lowest point above the ground level now (:data:`TIMESERIES_COLUMNS`'
         ``hull_clearance_m``; zero or less is a ground strike)."""
         system = self.system
-        ground_level = float(system.props.constants()[C_GROUND_HEIGHT])  # the anchor's level without a ground
-        return hull_lowest_point_at(system.model.constants(), system.X) - ground_level
+        return float(hull_clearance_at(system.model.constants(), system.props.constants(), system.X))
 
     def winch_diagnostics(self) -> dict[str, str]:
         """The winch's state for ``/diagnostics`` (strings): length, speed, command, brake, limit, timeout."""
@@ -440,7 +442,7 @@ class Simulation:
                     k += 1
                     system.record(buffer[1])
                     telemetry_sink(system.telemetry())
-                    status = RUN_HULL_STRUCK if buffer[1, _HULL_CLEARANCE] <= 0.0 else RUN_CONVERGED
+                    status = RUN_HULL_STRUCK if buffer[1, ROW_HULL_CLEARANCE] <= 0.0 else RUN_CONVERGED
                 take(buffer[1 : k - first + 1], first + 1)
                 if status == RUN_HULL_STRUCK:
                     raise HullStrikeError.from_row(buffer[k - first])
@@ -462,18 +464,18 @@ class Simulation:
         """The ground policy on recorded levels (``durations``: the steps that ended at them, s): with
         ``contact`` book the time in contact and the grounded length; without a ground count the levels
         below the anchor (``warn``, warned once) or stop (``fail``)."""
-        lowest = rows[:, _LOWEST]
+        lowest = rows[:, ROW_LOWEST_NODE]
         if not lowest.size:
             return
-        clearance = rows[:, _HULL_CLEARANCE]
+        clearance = rows[:, ROW_HULL_CLEARANCE]
         closest = int(np.argmin(clearance))
-        self._book_hull(float(clearance[closest]), float(rows[closest, 0]), rows[:, 0], clearance)
-        grounded = rows[:, _GROUNDED]
+        self._book_hull(float(clearance[closest]), float(rows[closest, ROW_TIME]), rows[:, ROW_TIME], clearance)
+        grounded = rows[:, ROW_GROUNDED_LENGTH]
         below = np.flatnonzero(lowest < 0.0)
         first = int(below[0]) if below.size else 0
         self._book_ground(float(np.min(lowest)), float(np.sum(durations[grounded > 0.0])), float(np.max(grounded)),
                           float(grounded[-1]), int(below.size), float(-lowest[below].min()) if below.size else 0.0,
-                          float(rows[first, 0]), float(-lowest[first]))
+                          float(rows[first, ROW_TIME]), float(-lowest[first]))
 
     def _book_hull(self, clearance_m: float, time_s: float, times: Array | None = None,
                    clearances: Array | None = None) -> None:
@@ -528,7 +530,7 @@ class Simulation:
         r = {name: rows[:, i] for i, name in enumerate(RECORD_COLUMNS)}
         t = r["t_s"]
         wind_x, wind_z = wind_at_times(self.wind.kernel(), r["x_m"], r["z_m"], t)
-        alpha = air_data(rows[:, 1:7].T, np.vstack((wind_x, wind_z)))[0]
+        alpha = air_data(rows[:, ROW_HULL:ROW_HULL + HULL_STATES].T, np.vstack((wind_x, wind_z)))[0]
         vx, vz = body_to_ground(r["theta_rad"], r["u_mps"], r["w_mps"])
         values = {
             "pitch_deg": np.degrees(r["theta_rad"]),

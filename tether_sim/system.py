@@ -50,6 +50,8 @@ from .cable import (
     CableProperties,
     _constitutive_into,
     constitutive_at,
+    drift_correction_into,
+    end_force_at,
     grounded_length,
     positions_into,
 )
@@ -57,6 +59,7 @@ from .hull import (
     HullModel,
     confluence_point_at,
     hull_lowest_point_at,
+    relative_air_at,
     rotate,
     trim,
 )
@@ -70,12 +73,8 @@ from .step import (
     SolverSpec,
     StepFailureError,
     StepSolver,
-    advance_level,
-    advance_subdivided,
-    hold_length,
-    reel_state,
-    reel_to,
-    set_reel_state,
+    StepWork,
+    advance_reeled,
 )
 from .telemetry import Telemetry
 from .wind import MeanWind, WindField, WindKernel, WindModel
@@ -105,8 +104,31 @@ hull's lowest point above the ground level (m, :func:`tether_sim.hull.hull_lowes
 ``ground.height``; the anchor's level without a ground): zero or less is a ground strike."""
 
 RUN_CONVERGED, RUN_STEP_FAILED, RUN_BELOW_ANCHOR, RUN_HULL_STRUCK = 0, 1, 2, 3
-_LOWEST_NODE = RECORD_COLUMNS.index("lowest_node_m")
-_HULL_CLEARANCE = RECORD_COLUMNS.index("hull_clearance_m")
+# Where each of RECORD_COLUMNS is in a recorded row (its index by name, for compiled code and the readers of rows)
+ROW_TIME = RECORD_COLUMNS.index("t_s")
+ROW_HULL = RECORD_COLUMNS.index("x_m")  # then the other five hull states, in HULL_STATES order
+ROW_TENSION_TOP = RECORD_COLUMNS.index("tension_top_N")
+ROW_TENSION_GROUND = RECORD_COLUMNS.index("tension_ground_N")
+ROW_PHI_TOP = RECORD_COLUMNS.index("phi_top_rad")
+ROW_PHI_GROUND = RECORD_COLUMNS.index("phi_ground_rad")
+ROW_LOWEST_NODE = RECORD_COLUMNS.index("lowest_node_m")
+ROW_TOP_GAP = RECORD_COLUMNS.index("top_gap_m")
+ROW_CONFLUENCE_X = RECORD_COLUMNS.index("confluence_x_m")
+ROW_CONFLUENCE_Z = RECORD_COLUMNS.index("confluence_z_m")
+ROW_GROUNDED_LENGTH = RECORD_COLUMNS.index("grounded_length_m")
+ROW_TETHER_LENGTH = RECORD_COLUMNS.index("tether_length_m")
+ROW_REEL_SPEED = RECORD_COLUMNS.index("reel_speed_mps")
+ROW_HULL_CLEARANCE = RECORD_COLUMNS.index("hull_clearance_m")
+assert RECORD_COLUMNS[ROW_HULL:ROW_HULL + HULL_STATES] == (
+    "x_m", "z_m", "theta_rad", "u_mps", "w_mps", "q_radps")
+
+
+@compiled
+def hull_clearance_at(h: Array, c: Array, X: Array) -> float:
+    """Height (m) of the hull's lowest point (:func:`tether_sim.hull.hull_lowest_point_at`) above the ground
+    level (``ground.height``; the anchor's level without a ground) at hull state ``X``: zero or less is a
+    ground strike."""
+    return hull_lowest_point_at(h, X) - c[C_GROUND_HEIGHT]
 
 
 @compiled
@@ -117,27 +139,39 @@ def record_level_into(state: Array, n_cable: int, c: Array, h: Array, t: float, 
     X = state[n_cable:]
     positions_into(Y, c[C_DS], x, z)
     top = Y.shape[0] - 1
-    row[0] = t
+    row[ROW_TIME] = t
     for i in range(HULL_STATES):
-        row[1 + i] = X[i]
-    row[7] = constitutive_at(Y[top, EPS], c[C_EA], c[C_FLOOR], c[C_SLACK])[0]
-    row[8] = constitutive_at(Y[0, EPS], c[C_EA], c[C_FLOOR], c[C_SLACK])[0]
-    row[9], row[10] = Y[top, PHI], Y[0, PHI]
+        row[ROW_HULL + i] = X[i]
+    row[ROW_TENSION_TOP] = constitutive_at(Y[top, EPS], c[C_EA], c[C_FLOOR], c[C_SLACK])[0]
+    row[ROW_TENSION_GROUND] = constitutive_at(Y[0, EPS], c[C_EA], c[C_FLOOR], c[C_SLACK])[0]
+    row[ROW_PHI_TOP], row[ROW_PHI_GROUND] = Y[top, PHI], Y[0, PHI]
     lowest = np.inf
     for j in range(1, top + 1):
         lowest = min(lowest, z[j])
-    row[11] = lowest
+    row[ROW_LOWEST_NODE] = lowest
     ct_x, ct_z, _, _ = confluence_point_at(h, X)
-    row[12] = math.hypot(ct_x - x[top], ct_z - z[top])
-    row[13], row[14] = ct_x, ct_z
-    row[15] = grounded_length(c, z)
-    row[16] = c[C_LENGTH]
-    row[17] = c[C_REEL_NEW]
-    row[18] = hull_lowest_point_at(h, X) - c[C_GROUND_HEIGHT]
+    row[ROW_TOP_GAP] = math.hypot(ct_x - x[top], ct_z - z[top])
+    row[ROW_CONFLUENCE_X], row[ROW_CONFLUENCE_Z] = ct_x, ct_z
+    row[ROW_GROUNDED_LENGTH] = grounded_length(c, z)
+    row[ROW_TETHER_LENGTH] = c[C_LENGTH]
+    row[ROW_REEL_SPEED] = c[C_REEL_NEW]
+    row[ROW_HULL_CLEARANCE] = hull_clearance_at(h, c, X)
 
 
 @compiled
-def _run_recorded(spec: SolverSpec, work: tuple, history: tuple, state: Array, time: Array, step_ends: Array,
+def _drift_into(state: Array, n_cable: int, c: Array, h: Array, correction_time: float, x: Array, z: Array,
+                gap: Array, correction: Array) -> None:
+    """The drift correction of the level ``state = [Y, X]``: the integrated top node follows the hull's
+    confluence point (:func:`tether_sim.cable.drift_correction_into`; ``x``, ``z`` (N,) scratch)."""
+    Y = state[:n_cable].reshape((n_cable // 4, 4))
+    positions_into(Y, c[C_DS], x, z)
+    top = Y.shape[0] - 1
+    ct_x, ct_z, _, _ = confluence_point_at(h, state[n_cable:])
+    drift_correction_into(ct_x, ct_z, x[top], z[top], correction_time, gap, correction)
+
+
+@compiled
+def _run_recorded(spec: SolverSpec, work: StepWork, history: tuple, state: Array, time: Array, step_ends: Array,
                   first: int, last: int, correction_time: float, wind: WindKernel, x: Array, z: Array,
                   correction: Array, gap: Array, rows: Array, row_offset: int, stop_below_anchor: bool,
                   iterations: NDArray[np.int64], same_wind: bool, reel_lengths: Array, reel_speeds: Array,
@@ -145,9 +179,9 @@ def _run_recorded(spec: SolverSpec, work: tuple, history: tuple, state: Array, t
     """Steps ``first .. last - 1`` (to ``step_ends[k]``), recording level ``k + 1`` in ``rows[k + 1 - row_offset]``.
 
     Each step is :meth:`CoupledSystem.step`'s: the drift correction from the gap at the old level, then
-    :func:`tether_sim.step.advance_level`; with a winch (``reel_lengths``/``reel_speeds`` not empty) the
-    deployed length and reel speed at ``step_ends[k]`` first (:func:`tether_sim.step.reel_to`; a failed
-    step leaves them as they were). Returns ``(next step, status)``: :data:`RUN_CONVERGED`,
+    :func:`tether_sim.step.advance_reeled`, with a winch (``reel_lengths``/``reel_speeds`` not empty) to the
+    deployed length and reel speed at ``step_ends[k]`` (a failed step leaves them as they were). Returns
+    ``(next step, status)``: :data:`RUN_CONVERGED`,
     :data:`RUN_STEP_FAILED` (that step is for the caller to subdivide) or :data:`RUN_BELOW_ANCHOR`
     (the level just recorded has a node below the anchor and ``stop_below_anchor``) or
     :data:`RUN_HULL_STRUCK` (the level just recorded has the hull at or below the ground: the run
@@ -157,30 +191,20 @@ def _run_recorded(spec: SolverSpec, work: tuple, history: tuple, state: Array, t
     c, h = spec.cable, spec.hull
     for k in range(first, last):
         t_old, t_new = time[0], step_ends[k]
-        Y = state[:n_cable].reshape((n_cable // 4, 4))
-        positions_into(Y, c[C_DS], x, z)
-        top = Y.shape[0] - 1
-        ct_x, ct_z, _, _ = confluence_point_at(h, state[n_cable:])
-        gap[0], gap[1] = ct_x - x[top], ct_z - z[top]
-        gap[2] = max(gap[2], math.hypot(gap[0], gap[1]))
-        correction[0], correction[1] = gap[0] / correction_time, gap[1] / correction_time
-        saved = reel_state(c)
-        if reel_lengths.size > 0:
-            reel_to(c, reel_lengths[k], reel_speeds[k])
-        else:
-            hold_length(c)
-        converged, taken, _ = advance_level(spec, work, history, state, t_old, t_new, correction, wind,
-                                              same_wind or k > first)
+        _drift_into(state, n_cable, c, h, correction_time, x, z, gap, correction)
+        reeled = reel_lengths.size > 0
+        converged, taken, _ = advance_reeled(spec, work, history, state, t_old, t_new, correction, wind,
+                                             same_wind or k > first, reeled, reel_lengths[k] if reeled else 0.0,
+                                             reel_speeds[k] if reeled else 0.0)
         iterations[0] += taken
         if not converged:
-            set_reel_state(c, saved)  # as before the step
             return k, RUN_STEP_FAILED
         time[0] = t_new
         row = rows[k + 1 - row_offset]
         record_level_into(state, n_cable, c, h, t_new, x, z, row)
-        if row[_HULL_CLEARANCE] <= 0.0:
+        if row[ROW_HULL_CLEARANCE] <= 0.0:
             return k + 1, RUN_HULL_STRUCK
-        if stop_below_anchor and row[_LOWEST_NODE] < 0.0:
+        if stop_below_anchor and row[ROW_LOWEST_NODE] < 0.0:
             return k + 1, RUN_BELOW_ANCHOR
     return last, RUN_CONVERGED
 
@@ -188,27 +212,28 @@ def _run_recorded(spec: SolverSpec, work: tuple, history: tuple, state: Array, t
 # The layout of :func:`telemetry_into`'s output: first what is reported but not checked (it follows from
 # the checked numbers and the wind), then the numbers :func:`tether_sim.messages.check_telemetry` checks,
 # contiguous, so that one pass finds a non-finite one.
-_T_WIND_BODY = 0  # the wind at the hull in body axes (x forward, z down), m/s: alpha is formed in Python
-_T_CONFLUENCE = 2  # confluence point (x, z), m
-_T_WIND_HULL = 4  # wind at the hull (x, z), m/s
-_T_WIND_ANCHOR = 6  # wind at the anchor (x, z), m/s
-_T_CHECKED = 8  # from here on: checked for finiteness
-_T_HULL = 8  # the six hull states (x, z, theta, u, w, q)
-_T_HULL_VELOCITY = 14  # mass-centre velocity in the ground frame (x, z), m/s
-_T_FORCE_HULL = 16  # force of the tether on the hull (x, z), N
-_T_FORCE_ANCHOR = 18  # force of the tether on the anchor (x, z), N
-_T_NODES = 20  # then N node tensions (N), then N (x, z) node positions (m), anchor first
+_T_ALPHA = 0  # the hull's angle of attack, rad (hull.relative_air_at)
+_T_CONFLUENCE = 1  # confluence point (x, z), m
+_T_WIND_HULL = 3  # wind at the hull (x, z), m/s
+_T_WIND_ANCHOR = 5  # wind at the anchor (x, z), m/s
+_T_CHECKED = 7  # from here on: checked for finiteness
+_T_HULL = 7  # the six hull states (x, z, theta, u, w, q)
+_T_HULL_VELOCITY = 13  # mass-centre velocity in the ground frame (x, z), m/s
+_T_FORCE_HULL = 15  # force of the tether on the hull (x, z), N
+_T_FORCE_ANCHOR = 17  # force of the tether on the anchor (x, z), N
+_T_NODES = 19  # then N node tensions (N), then N (x, z) node positions (m), anchor first
 
 
 @compiled
 def telemetry_into(state: Array, n_cable: int, c: Array, h: Array, wind: WindKernel, t: float, x: Array,
                    z: Array, points: Array, winds: Array, out: Array) -> int:
     """What :class:`~tether_sim.telemetry.Telemetry` reports of the level ``state = [Y, X]`` at ``t`` (s),
-    in ``out`` (layout: the ``_T_*`` offsets; ``8 + 12 + 3N`` numbers, SI units, ground frame).
+    in ``out`` (layout: the ``_T_*`` offsets; ``7 + 12 + 3N`` numbers, SI units, ground frame).
 
     The physics is the existing helpers' (:func:`~tether_sim.cable.positions_into`,
     :func:`~tether_sim.hull.confluence_point_at`,
-    :func:`~tether_sim.hull.rotate`, :func:`~tether_sim.wind.kernel.winds_into`), called once per step
+    :func:`~tether_sim.hull.rotate`, :func:`~tether_sim.hull.relative_air_at`,
+    :func:`~tether_sim.wind.kernel.winds_into`), called once per step
     instead of through their array wrappers; the node tensions must be in ``out`` already (the caller
     runs :func:`~tether_sim.cable._constitutive_into`, the very compiled loop of
     :func:`~tether_sim.cable.constitutive`: inlined here, the tension law could round differently under
@@ -224,7 +249,7 @@ def telemetry_into(state: Array, n_cable: int, c: Array, h: Array, wind: WindKer
     points[0, 0], points[0, 1], points[1, 0], points[1, 1] = X[0], 0.0, X[1], 0.0
     winds_into(wind, points[0], points[1], t, -1, winds[0], winds[1])
     cos_th, sin_th = math.cos(X[2]), math.sin(X[2])
-    out[_T_WIND_BODY], out[_T_WIND_BODY + 1] = rotate(cos_th, sin_th, winds[0, 0], winds[1, 0], True)
+    out[_T_ALPHA] = relative_air_at(cos_th, sin_th, X[3], X[4], winds[0, 0], winds[1, 0])[4]
     ct_x, ct_z, _, _ = confluence_point_at(h, X)
     out[_T_CONFLUENCE], out[_T_CONFLUENCE + 1] = ct_x, ct_z
     out[_T_WIND_HULL], out[_T_WIND_HULL + 1] = winds[0, 0], winds[1, 0]
@@ -234,10 +259,8 @@ def telemetry_into(state: Array, n_cable: int, c: Array, h: Array, wind: WindKer
     out[_T_HULL_VELOCITY], out[_T_HULL_VELOCITY + 1] = rotate(cos_th, sin_th, X[3], X[4], False)
     tensions = out[_T_NODES:_T_NODES + nodes]  # filled by the caller (cable._constitutive_into)
     # the ends' own tension along their own tangent: on the hull -T t_top, on the anchor +T_0 t_0
-    out[_T_FORCE_HULL] = -tensions[top] * math.cos(Y[top, PHI])
-    out[_T_FORCE_HULL + 1] = -tensions[top] * math.sin(Y[top, PHI])
-    out[_T_FORCE_ANCHOR] = tensions[0] * math.cos(Y[0, PHI])
-    out[_T_FORCE_ANCHOR + 1] = tensions[0] * math.sin(Y[0, PHI])
+    out[_T_FORCE_HULL], out[_T_FORCE_HULL + 1] = end_force_at(tensions[top], Y[top, PHI], True)
+    out[_T_FORCE_ANCHOR], out[_T_FORCE_ANCHOR + 1] = end_force_at(tensions[0], Y[0, PHI], False)
     base = _T_NODES + nodes
     for j in range(nodes):
         out[base + 2 * j], out[base + 2 * j + 1] = x[j], z[j]
@@ -444,12 +467,6 @@ class CoupledSystem:
         """Typical size of each unknown of :attr:`state_vector` (m/s, rad, strain x 1e-3; hull SI units)."""
         return 1.0 / self._update_scale
 
-    # -- inputs at a level --------------------------------------------------------------------
-    def _hull_inputs(self, X: Array, t: float) -> tuple[Array, float]:
-        wx, wz = self.wind.velocity(np.array([X[0]]), np.array([X[1]]), t)
-        rho = float(air_density(self.params.atmosphere, X[1]))
-        return np.array([float(wx[0]), float(wz[0])]), rho
-
     # -- stepping -----------------------------------------------------------------------------
     @property
     def length(self) -> float:
@@ -473,9 +490,9 @@ class CoupledSystem:
         ``reel``: the winch's deployed length (m) and reel speed (m/s) at the end of the step (None: the
         length stays); between the two ends the speed is linear in time (:class:`~tether_sim.step.ReelSegment`).
 
-        The step itself is :func:`tether_sim.step.advance_level` (compiled), called here directly; only
+        The step itself is :func:`tether_sim.step.advance_reeled` (compiled), called here directly; only
         a step that does not converge at once goes through the Python subdivision
-        (:func:`tether_sim.step.advance_subdivided`, on its halves). Raises :class:`CoupledSolverError`;
+        (:meth:`tether_sim.step.StepSolver.subdivide`, on its halves). Raises :class:`CoupledSolverError`;
         the state is then unchanged.
         """
         dt = self.sim.dt if dt is None else float(dt)
@@ -485,17 +502,16 @@ class CoupledSystem:
         kernel = self.wind.kernel()
         solver = self._solver
         t_old, t_new = self.time, self.time + dt
-        snapshot = solver.reel_snapshot()
-        segment = solver.begin_step(t_old, t_new, reel)
-        converged, iterations, worst = advance_level(
+        segment = solver.reel_segment(t_old, t_new, reel)
+        length, speed = (segment.length_new, segment.speed_new) if segment is not None else (0.0, 0.0)
+        converged, iterations, worst = advance_reeled(
             solver.spec, solver.work, solver.history, self._state, t_old, t_new, correction, kernel,
-            solver.same_wind(kernel),
+            solver.same_wind(kernel), segment is not None, length, speed,
         )
         self.stats.newton_iterations += int(iterations)
         if converged:
             self.time = t_new
-        else:  # nothing changed (advance_level's contract): what advance_subdivided does after a failed leaf
-            solver.restore_reel(snapshot)
+        else:  # nothing changed (advance_reeled's contract): the halves, through StepSolver.subdivide
             self._subdivide(StepFailureError(t_new, int(worst)), t_old, t_new, correction, kernel, segment)
         self.stats.steps += 1
         if row is not None:
@@ -503,39 +519,32 @@ class CoupledSystem:
 
     def _drift_correction(self) -> Array:
         """Measure the gap (m) between the confluence point and the integrated top node (:attr:`top_gap`,
-        its largest :attr:`top_gap_max`); the top's velocity correction ``gap / sim.position_correction_time``
-        (m/s)."""
-        X = self._state[self._n_cable :]
-        ct_x, ct_z, _, _ = confluence_point_at(self._hull_constants, X)
+        its largest :attr:`top_gap_max`); the top's velocity correction (m/s,
+        :func:`tether_sim.cable.drift_correction_into`)."""
+        # the compiled pieces called one by one from Python, each its own compiled entry: in one compiled function
+        # (the recorded run's _drift_into) their inlined arithmetic may contract differently under fast-math
+        # (tether_sim.jit.FAST_MATH), and this step is held bit for bit to the steps the wrappers take
+        ct_x, ct_z, _, _ = confluence_point_at(self._hull_constants, self._state[self._n_cable :])
         x, z = self._positions_x, self._positions_z
         positions_into(self.Y, self._cable_constants[C_DS], x, z)
-        gap_x, gap_z = ct_x - float(x[-1]), ct_z - float(z[-1])
-        self.top_gap = np.array((gap_x, gap_z))
-        # np.hypot (C's hypot), not math.hypot, whose own algorithm can differ in the last bit
-        self.top_gap_max = max(self.top_gap_max, float(np.hypot(gap_x, gap_z)))
-        return self.top_gap / self.sim.position_correction_time
+        gap, correction = np.array([*self.top_gap, self.top_gap_max]), np.zeros(2)
+        drift_correction_into(ct_x, ct_z, float(x[-1]), float(z[-1]), self.sim.position_correction_time, gap,
+                              correction)
+        self.top_gap, self.top_gap_max = gap[:2].copy(), float(gap[2])
+        return correction
 
     def _subdivide(self, failure: StepFailureError, t_old: float, t_new: float, correction: Array,
                    kernel: WindKernel, reel: ReelSegment | None = None) -> None:
         """The whole step failed (``failure``): its halves, each subdivided in turn up to ``sim.max_subdivisions``
         deep in all; restores the state and raises :class:`CoupledSolverError` if that fails."""
-        saved = (self._state.copy(), self.time, self._solver.saved_history(), self._solver.reel_snapshot())
-
         def leaf(a: float, b: float) -> None:
             self._solver.advance(self._state, a, b, correction, kernel, reel)
             self.time = b
 
         try:
-            if self.sim.max_subdivisions < 1:
-                raise failure
-            self.stats.subdivisions += 1
-            middle = 0.5 * (t_old + t_new)
-            advance_subdivided(leaf, t_old, middle, self.sim.max_subdivisions - 1, self.stats)
-            advance_subdivided(leaf, middle, t_new, self.sim.max_subdivisions - 1, self.stats)
+            self._solver.subdivide(self._state, leaf, t_old, t_new, self.sim.max_subdivisions, failed=failure)
         except StepFailureError as failed:
-            self._state[:], self.time = saved[0], saved[1]
-            self._solver.restore_history(saved[2])
-            self._solver.restore_reel(saved[3])
+            self.time = t_old
             n = self._n_cable
             where = f"tether node {failed.index // 4}" if failed.index < n else f"hull state {failed.index - n}"
             raise CoupledSolverError("coupled Newton iteration did not converge", failed.time_s, where) from None
@@ -600,9 +609,9 @@ class CoupledSystem:
             k += 1
             first = k
             status = RUN_CONVERGED
-            if rows[k - row_offset, _HULL_CLEARANCE] <= 0.0:
+            if rows[k - row_offset, ROW_HULL_CLEARANCE] <= 0.0:
                 return k, RUN_HULL_STRUCK
-            if stop_below_anchor and rows[k - row_offset, _LOWEST_NODE] < 0.0:
+            if stop_below_anchor and rows[k - row_offset, ROW_LOWEST_NODE] < 0.0:
                 return k, RUN_BELOW_ANCHOR
         return k, status
 
@@ -644,8 +653,6 @@ class CoupledSystem:
                              self._wind_values, out)
         v = out[:_T_NODES].tolist()  # Python floats, as the tuples of Telemetry carry them
         u, w = v[_T_HULL + 3], v[_T_HULL + 4]
-        # alpha = atan2(w_rel, u_rel) from the relative body velocity (tether_sim.hull.air_data)
-        alpha = math.atan2(w - v[_T_WIND_BODY + 1], u - v[_T_WIND_BODY])
         tensions = out[_T_NODES : _T_NODES + nodes]
         telemetry = Telemetry(
             time_s=t,
@@ -654,7 +661,7 @@ class CoupledSystem:
             hull_velocity_mps=(v[_T_HULL_VELOCITY], v[_T_HULL_VELOCITY + 1]),
             pitch_rate_radps=v[_T_HULL + 5],
             body_velocity_mps=(u, w),
-            alpha_deg=math.degrees(alpha),
+            alpha_deg=math.degrees(v[_T_ALPHA]),
             confluence_point_m=(v[_T_CONFLUENCE], v[_T_CONFLUENCE + 1]),
             tether_force_on_hull_N=(v[_T_FORCE_HULL], v[_T_FORCE_HULL + 1]),
             tether_force_on_anchor_N=(v[_T_FORCE_ANCHOR], v[_T_FORCE_ANCHOR + 1]),
