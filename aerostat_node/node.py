@@ -85,6 +85,7 @@ from tether_sim_ros.cdr import TelemetryEncoder
 from tether_sim_ros.conversions import fill
 from tether_sim_ros.inputs import TakenByTheStepThread, available, float64_value, vector3_stamped_fields, wind_fields
 from tether_sim_ros.matching import MatchedEndpoints
+from tether_sim_ros.node_help import help_text
 from tether_sim_ros.parameters import NodeParameter, ParameterSet, StartupParameterError, applies_table
 from tether_sim_ros.qos import OUTPUT_QOS
 from tether_sim_ros.runner import StartupError, run_node
@@ -485,11 +486,11 @@ class AerostatNode(Node):
 
 
 def usage() -> str:
-    """``aerostat_node --help``: what it is, how to set a parameter, and every parameter with when it applies."""
-    summary = (__doc__ or "").split("\n\n")[0]
-    return (f"usage: {NAME} [--ros-args -p KEY:=VALUE ... | --params-file FILE]\n\n{summary}\n\n"
-            "Parameters (a change at run time applies at once or at ~/reset, or is refused with the reason; "
-            "docs/aerostat_node_parameters.md):\n\n" + applies_table(PARAMETERS, PHYSICS, ELSEWHERE))
+    """``aerostat_node --help``: every node's help (:func:`tether_sim_ros.node_help.help_text`), then every
+    parameter with when a change at run time applies."""
+    return (help_text(sys.modules[__name__], NAME) + "\nWhen a change at run time applies (at once, at ~/reset, "
+            "or refused with the reason; docs/aerostat_node_parameters.md):\n\n"
+            + applies_table(PARAMETERS, PHYSICS, ELSEWHERE))
 
 
 def main(args: Sequence[str] | None = None) -> int:
