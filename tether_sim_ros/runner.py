@@ -96,6 +96,12 @@ def run_node(
         return int(done.result() or 0) if done is not None and done.done() else 0
     except (KeyboardInterrupt, ExternalShutdownException):
         return 0
+    except Exception:
+        # SIGINT/SIGTERM shut the context down while the node was being built (its endpoints then fail to be
+        # created, whatever the entity): the stop the user asked for, not a fault of the node
+        if not rclpy.ok():
+            return 0
+        raise
     finally:
         if node is not None:
             close = getattr(node, "close", None)
