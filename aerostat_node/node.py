@@ -65,6 +65,8 @@ from std_srvs.srv import Trigger
 
 from tether_sim.messages import (
     ERROR,
+    WINCH_JOINT_COMMAND_TOPIC,
+    WINCH_JOINT_STATE_TOPIC,
     BadWindError,
     DiagnosticStatus,
     check_telemetry,
@@ -114,10 +116,10 @@ PARAMETERS = (
                   "subscribers (a recorder that must see everything)", kind=int, lo=0, hi=100, at_once=False),
     NodeParameter("max_catchup_steps", 3, "realtime: steps taken at once to catch up before the schedule slips",
                   kind=int, lo=1, hi=100),
-    NodeParameter("winch_joint_command_topic", "/winch/joint_commands", "sensor_msgs/JointState reel-speed "
+    NodeParameter("winch_joint_command_topic", WINCH_JOINT_COMMAND_TOPIC, "sensor_msgs/JointState reel-speed "
                   "commands, ros2_control topic-based convention: the velocity (m/s, + pays out) of the joint "
                   "named 'winch'", kind=str, read_only=True),
-    NodeParameter("winch_joint_state_topic", "/winch/joint_states", "sensor_msgs/JointState of the winch joint "
+    NodeParameter("winch_joint_state_topic", WINCH_JOINT_STATE_TOPIC, "sensor_msgs/JointState of the winch joint "
                   "(as /winch/state), ros2_control topic-based convention", kind=str, read_only=True),
 )
 WARN_EVERY_S = 3.0
@@ -151,11 +153,18 @@ class AerostatNode(Node):
         # No QoS-event handlers on the publishers: each would be one more entity the executor polls at
         # every wake-up (50 a second at sim.dt 0.02); the outputs' QoS is fixed and documented instead.
         quiet = PublisherEventCallbacks(use_default_callbacks=False)
+        # the outputs that wait_for_subscribers does not wait for first, the topic table's last: a recorder that
+        # finds topics by discovery, and sees the table's outputs (whose subscribers start the run), then sees these
+        try:
+            self._joint_state = self.create_publisher(JointState, self.settings["winch_joint_state_topic"],
+                                                      OUTPUT_QOS, event_callbacks=quiet)
+        except InvalidTopicNameException as exc:
+            raise StartupParameterError(f"winch_joint_state_topic: {exc}") from None
+        self._clock_publisher = (self.create_publisher(Clock, "clock", OUTPUT_QOS, event_callbacks=quiet)
+                                 if self.fast else None)
         self._outputs = {name: self.create_publisher(cls, name, OUTPUT_QOS, event_callbacks=quiet)
                          for name, cls in _OUTPUTS.items()}
         self._diagnostics = self.create_publisher(DiagnosticArray, "diagnostics", OUTPUT_QOS, event_callbacks=quiet)
-        self._clock_publisher = (self.create_publisher(Clock, "clock", OUTPUT_QOS, event_callbacks=quiet)
-                                 if self.fast else None)
         # fast mode: each /wind message may complete a step, so the executor runs the callbacks (the lockstep
         # protocol); real time: the stepping thread takes the inputs (tether_sim_ros.inputs), raw /wind included
         group = None if self.fast else TakenByTheStepThread()
@@ -170,10 +179,8 @@ class AerostatNode(Node):
             self._joint_command: Subscription = self.create_subscription(
                 JointState, topic, self._guarded(f"taking {topic}", self._on_joint_command), OUTPUT_QOS,
                 callback_group=group)
-            self._joint_state = self.create_publisher(JointState, self.settings["winch_joint_state_topic"],
-                                                      OUTPUT_QOS, event_callbacks=quiet)
         except InvalidTopicNameException as exc:
-            raise StartupParameterError(f"winch_joint_command_topic / winch_joint_state_topic: {exc}") from None
+            raise StartupParameterError(f"winch_joint_command_topic: {exc}") from None
         self._matched = MatchedEndpoints({
             **self._outputs, "joint_state": self._joint_state,
             "winch/command": self._winch_command, "joint_command": self._joint_command,
@@ -329,8 +336,9 @@ class AerostatNode(Node):
         self._phase = "publishing"
         if steps == 0:
             check_telemetry(telemetry)  # later steps were checked by the core (Simulation.advance)
-        if self.fast:
-            self._matched.refresh()  # real time: at every wake-up (_drain_inputs)
+        if self.fast:  # real time: one endpoint at every wake-up (_drain_inputs)
+            self._matched.refresh_unmatched()
+            self._matched.refresh()
         matched = self._matched.matched
         # only what someone hears (MatchedEndpoints); /winch/state is also the ros2_control joint state
         wanted = [name for name in [*(_MAIN if steps % self.output_every == 0 else []),

@@ -37,6 +37,8 @@ __all__ = [
     "TOPICS",
     "TOPIC_BY_NAME",
     "WARN",
+    "WINCH_JOINT_COMMAND_TOPIC",
+    "WINCH_JOINT_STATE_TOPIC",
     "BadWindError",
     "DiagnosticStatus",
     "Message",
@@ -55,6 +57,10 @@ __all__ = [
     "wind_message",
 ]
 
+WINCH_JOINT_STATE_TOPIC = "/winch/joint_states"
+"""The simulator's ros2_control topic-based joint state of the winch (default of ``winch_joint_state_topic``)."""
+WINCH_JOINT_COMMAND_TOPIC = "/winch/joint_commands"
+"""The winch's ros2_control topic-based command topic (default of ``winch_joint_command_topic``)."""
 MAP_FRAME = "map"
 BASE_FRAME = "base_link"
 

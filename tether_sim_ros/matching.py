@@ -44,6 +44,13 @@ class MatchedEndpoints:
         """Ask every endpoint now (at the start, when the first answers matter)."""
         self.matched = {name: self._count(name) > 0 for name in self._names}
 
+    def refresh_unmatched(self) -> None:
+        """Ask every endpoint that has no peer yet (a fast-mode run, where a subscriber that matched must hear the
+        very next step, not one up to ``len(endpoints)`` steps later: two runs then record the same messages)."""
+        for name, matched in self.matched.items():
+            if not matched:
+                self.matched[name] = self._count(name) > 0
+
     def refresh(self) -> None:
         """Ask the next endpoint in turn."""
         name = self._names[self._next]

@@ -26,6 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from tether_sim.bag import bag_summary, decode, read_bag
+from tether_sim.messages import TOPICS, WINCH_JOINT_STATE_TOPIC
 
 __all__ = ["main"]
 
@@ -77,8 +78,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     sim = ["-p", f"use_sim_time:={'true' if fast else 'false'}"]
     env = dict(os.environ)
     env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    # the recorder subscribes to every topic of the suite from its start (a topic it found by discovery later, as it
+    # finds /winch/joint_states, would start at a different step in two runs): the topic table's and the
+    # simulator's ros2_control joint state
+    topics = "[" + ",".join(f"'{t}'" for t in [*(info.topic for info in TOPICS), WINCH_JOINT_STATE_TOPIC]) + "]"
     commands = {
-        "recorder_node": [_executable("recorder_node"), "--ros-args", "-p", f"output:={output}", *sim, *ros_extra],
+        "recorder_node": [_executable("recorder_node"), "--ros-args", "-p", f"output:={output}",
+                          "-p", f"topics:={topics}", *sim, *ros_extra],
         "gust_node": [_executable("gust_node"), "--ros-args", "-p", f"model:={args.model}", *sim,
                       "-p", "wait_for_subscribers:=2", *ros_extra],
         "aerostat_node": [_executable("aerostat_node"), "--ros-args", "-p", f"mode:={'fast' if fast else 'realtime'}",
