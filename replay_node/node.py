@@ -25,6 +25,7 @@ from typing import Any
 import yaml
 from rclpy.clock import Clock as RosClock
 from rclpy.clock import ClockType
+from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.task import Future
 from rosgraph_msgs.msg import Clock
@@ -37,6 +38,8 @@ from tether_sim_ros.qos import OUTPUT_QOS, from_bag_qos
 from tether_sim_ros.runner import run_node
 
 NAME = "replay_node"
+ACK_TIMEOUT_S = 5.0
+"""At the end of the bag: how long (wall time, s) to wait for the subscribers to acknowledge the last messages."""
 
 PARAMETERS = (
     NodeParameter("input", "", "the MCAP bag to play", kind=str, read_only=True),
@@ -125,6 +128,10 @@ class ReplayNode(Node):
             if self.settings["loop"]:
                 self._wall0 = None
             elif not self.done.done():
+                # reliable delivery to the end: the process exits next, and a writer destroyed before its last
+                # samples were acknowledged loses them (seen under load: the last poses never arrived)
+                for publisher in [*self._outputs.values(), *([self._clock_publisher] if self._clock_publisher else [])]:
+                    publisher.wait_for_all_acked(Duration(seconds=ACK_TIMEOUT_S))
                 self.get_logger().info(f"played {self.played} messages")
                 self.done.set_result(0)
 
