@@ -1,44 +1,27 @@
 """aerostat_node: the coupled aerostat-tether simulator, driven by /wind, publishing its state.
 
-A thin translator: the simulation, the streamed wind and their policies are the core's
-:class:`tether_sim.simulation.StreamedSimulation` (the anemometer wind of ``/wind``, measured at the
-anchor, carried downwind to the hull and the tether nodes; the ground policy; a failure holds the
-last good state). This node turns messages and parameters into its calls, and its state into the
-topics of :data:`tether_sim.messages.TOPICS`. Two clocks (parameter ``mode``):
+A translator between ROS and the core. The simulation, the streamed wind (measured at the anchor,
+carried downwind to the hull and the tether nodes) and their policies are
+:class:`tether_sim.simulation.StreamedSimulation`; the node's own decisions (output rates,
+/diagnostics, the duration, failure reports, the fast clock, the reset) :mod:`tether_sim.node_policy`;
+the inputs :mod:`tether_sim_ros.simulator_inputs`, the outputs :mod:`tether_sim_ros.telemetry_outputs`.
+Two clocks (parameter ``mode``):
 
 * ``realtime`` (default): steps paced to the wall clock (stamps are wall-clock time; step 0 is the
-  start), latency and overruns reported on /diagnostics;
+  start) in their own thread (:class:`tether_sim_ros.timing.RealTimeLoop`), which also takes the
+  inputs (:mod:`tether_sim_ros.inputs`) and publishes the outputs; the executor serves only the
+  parameters, ``~/reset`` and the wait for subscribers (docs/performance.md says why);
 * ``fast``: as fast as the wind comes; announces each step's time on ``/clock`` and takes the step
   only once it holds the /wind sample stamped at (or after) that time, so a run is reproducible.
 
-In real time the steps run in their own thread (:class:`tether_sim_ros.timing.RealTimeLoop`), which
-also takes the ``/wind`` samples (non-blocking, before each step) and publishes every output as
-CDR bytes (:mod:`tether_sim_ros.cdr`): the executor, whose every wake-up costs about a millisecond
-of Python, serves only the parameters, ``~/reset`` and the wait for subscribers. In fast mode the
-executor runs the ``/wind`` callback, which takes the steps that sample completes.
-
-Service ``~/reset`` (std_srvs/Trigger) returns to trim at time 0. A parameter set at run time takes
-effect at once or at the next ``~/reset``, as its descriptor says (the parameter table's, see
-:mod:`tether_sim_ros.parameters` and docs/aerostat_node_parameters.md), or is refused with the reason;
-``gust.*`` and ``turbulence.*`` are not this node's (its wind is ``/wind``: gust_node's). Bad /wind
-messages are refused (the last good wind is kept); nothing non-finite is ever published. A failure
-(the solver's, or any exception while stepping, taking the inputs or publishing, in either mode) holds
-the last good state and is reported (log and /diagnostics ERROR with the reason) until ``~/reset``,
-which resumes stepping.
-
-The winch at the anchor (:mod:`tether_sim.winch`) takes reel-speed commands (m/s, + pays out) from
-``/winch/command`` (std_msgs/Float64) and, in ros2_control's topic-based convention, from the
-``velocity`` of the joint named ``winch`` in sensor_msgs/JointState on ``winch_joint_command_topic``.
-They are taken like ``/wind``: by the stepping thread before each step in real time, by the executor
-between steps in fast mode, so a command is applied at the next step boundary, stamped with the
-simulation time of that boundary (its ``command_timeout`` runs in simulation time). A command beyond
-``winch.max_speed`` is clipped, a non-finite one refused (the last valid one kept), each with a
-throttled warning. One source holds the winch at a time (:mod:`tether_sim.winch`, "Command sources"):
-the first to give a valid command, until it has given none for ``winch.command_timeout``; the other's
-commands are refused meanwhile, with a throttled warning naming the source in force, which
-/diagnostics shows (``winch_command_source``). The winch's state goes out as sensor_msgs/JointState on
-``/winch/state`` and ``winch_joint_state_topic`` at the output rate, and as the status "aerostat_node:
-winch" on /diagnostics.
+``~/reset`` (std_srvs/Trigger) returns to trim at time 0. A parameter set at run time takes effect at
+once or at the next ``~/reset`` (docs/aerostat_node_parameters.md), or is refused with the reason.
+Bad /wind messages are refused (the last good wind kept); nothing non-finite is published. A failure
+(the solver's, or any exception while stepping, taking the inputs or publishing) holds the last good
+state and is reported (log, /diagnostics ERROR) until ``~/reset``. The winch at the anchor
+(:mod:`tether_sim.winch`) takes reel-speed commands (m/s, + pays out) from ``/winch/command``
+(std_msgs/Float64) and from the joint ``winch`` of sensor_msgs/JointState on
+``winch_joint_command_topic`` (ros2_control's topic-based convention), one source at a time.
 """
 
 from __future__ import annotations
@@ -51,8 +34,7 @@ from collections.abc import Callable, Sequence
 from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticArray
-from geometry_msgs.msg import PoseStamped, TwistStamped, Vector3Stamped, WrenchStamped
-from nav_msgs.msg import Odometry, Path
+from geometry_msgs.msg import Vector3Stamped
 from rclpy.event_handler import PublisherEventCallbacks
 from rclpy.exceptions import InvalidTopicNameException
 from rclpy.node import Node
@@ -60,81 +42,29 @@ from rclpy.subscription import Subscription
 from rclpy.task import Future
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Float64, Float64MultiArray
+from std_msgs.msg import Float64
 from std_srvs.srv import Trigger
 
-from tether_sim.messages import (
-    ERROR,
-    BadWindError,
-    DiagnosticStatus,
-    check_telemetry,
-    check_wind,
-    clock_message,
-    diagnostics_message,
-    load_status,
-    overloaded,
-    stamp_ns,
-)
+from aerostat_node.parameters import ELSEWHERE, PARAMETERS, PHYSICS
+from tether_sim.messages import DiagnosticStatus, check_telemetry, check_wind, load_status, stamp_ns
+from tether_sim.node_policy import FailureReport, duration_reached, plan_reset
 from tether_sim.params import ParameterError
 from tether_sim.simulation import StreamedSimulation
 from tether_sim.statics import StaticsError
 from tether_sim.system import TrimError
 from tether_sim.telemetry import Telemetry
-from tether_sim.winch import CommandSourceError, joint_command_speed
-from tether_sim_ros.cdr import TelemetryEncoder
-from tether_sim_ros.conversions import fill
-from tether_sim_ros.inputs import TakenByTheStepThread, available, float64_value, vector3_stamped_fields, wind_fields
+from tether_sim_ros.diagnostics import publish_diagnostics
+from tether_sim_ros.fast_clock import ClockAnnouncer
+from tether_sim_ros.inputs import TakenByTheStepThread, available
 from tether_sim_ros.matching import MatchedEndpoints
-from tether_sim_ros.parameters import NodeParameter, ParameterSet, StartupParameterError, applies_table
+from tether_sim_ros.parameters import ParameterSet, StartupParameterError, applies_table
 from tether_sim_ros.qos import OUTPUT_QOS
 from tether_sim_ros.runner import StartupError, run_node
+from tether_sim_ros.simulator_inputs import WinchCommandInput, WindInput
+from tether_sim_ros.telemetry_outputs import TelemetryPublishers
 from tether_sim_ros.timing import RealTimeLoop, RealTimePacer
 
 NAME = "aerostat_node"
-
-PHYSICS = ("tether", "sim", "ground", "environment", "atmosphere", "wind", "hull", "aero", "winch")
-"""The sections of the parameter table this node uses."""
-ELSEWHERE = {"gust": "gust_node", "turbulence": "gust_node"}
-"""The table's other sections: they shape the wind gust_node publishes (declared, refused at run time)."""
-
-PARAMETERS = (
-    NodeParameter("mode", "realtime", "'realtime': paced to the wall clock; 'fast': as fast as the wind comes, "
-                  "publishing /clock", kind=str, choices=("realtime", "fast"), read_only=True),
-    NodeParameter("output_rate", 0.0, "rate of pose, twist, odom, loads and tensions in simulated time; 0: every "
-                  "step (1/sim.dt)", "Hz", lo=0.0, hi=1000.0),
-    NodeParameter("shape_rate", 5.0, "rate of tether/shape in simulated time", "Hz", lo=0.0, lo_open=True, hi=1000.0),
-    NodeParameter("diagnostics_rate", 1.0, "rate of /diagnostics in simulated time (and at once on an ERROR)", "Hz",
-                  lo=0.0, lo_open=True, hi=100.0),
-    NodeParameter("max_wind_speed", 100.0, "a /wind message faster than this is refused", "m/s", lo=0.0,
-                  lo_open=True, hi=200.0),
-    NodeParameter("duration", 0.0, "stop (exit 0) after this much simulated time; 0: run until stopped", "s",
-                  lo=0.0, hi=1.0e7),
-    NodeParameter("wait_for_subscribers", 0, "before step 0, wait until every output topic has at least this many "
-                  "subscribers (a recorder that must see everything)", kind=int, lo=0, hi=100, at_once=False),
-    NodeParameter("max_catchup_steps", 3, "realtime: steps taken at once to catch up before the schedule slips",
-                  kind=int, lo=1, hi=100),
-    NodeParameter("winch_joint_command_topic", "/winch/joint_commands", "sensor_msgs/JointState reel-speed "
-                  "commands, ros2_control topic-based convention: the velocity (m/s, + pays out) of the joint "
-                  "named 'winch'", kind=str, read_only=True),
-    NodeParameter("winch_joint_state_topic", "/winch/joint_states", "sensor_msgs/JointState of the winch joint "
-                  "(as /winch/state), ros2_control topic-based convention", kind=str, read_only=True),
-)
-WARN_EVERY_S = 3.0
-"""At most one log line per this many seconds (wall time) for each kind of bad winch command."""
-
-_OUTPUTS = {
-    "aerostat/pose": PoseStamped,
-    "aerostat/twist": TwistStamped,
-    "aerostat/odom": Odometry,
-    "tether/load": WrenchStamped,
-    "winch/load": WrenchStamped,
-    "winch/state": JointState,
-    "tether/shape": Path,
-    "tether/tension": Float64MultiArray,
-}
-_MAIN = [name for name in _OUTPUTS if name != "tether/shape"]
-REMIND_AFTER_S = 3.0
-"""Fast mode: with no /wind for this long (wall time), the clock is announced again (same stamp)."""
 
 
 class AerostatNode(Node):
@@ -147,14 +77,10 @@ class AerostatNode(Node):
         self.fast = self.settings["mode"] == "fast"
         self.done = Future()
         self._phase = "starting"  # what the node is doing, for the reason of an unexpected exception
-        # No QoS-event handlers on the publishers: each would be one more entity the executor polls at
-        # every wake-up (50 a second at sim.dt 0.02); the outputs' QoS is fixed and documented instead.
-        quiet = PublisherEventCallbacks(use_default_callbacks=False)
-        self._outputs = {name: self.create_publisher(cls, name, OUTPUT_QOS, event_callbacks=quiet)
-                         for name, cls in _OUTPUTS.items()}
+        quiet = PublisherEventCallbacks(use_default_callbacks=False)  # no QoS-event entities (TelemetryPublishers)
         self._diagnostics = self.create_publisher(DiagnosticArray, "diagnostics", OUTPUT_QOS, event_callbacks=quiet)
-        self._clock_publisher = (self.create_publisher(Clock, "clock", OUTPUT_QOS, event_callbacks=quiet)
-                                 if self.fast else None)
+        self._fast_clock = (ClockAnnouncer(self.create_publisher(Clock, "clock", OUTPUT_QOS, event_callbacks=quiet),
+                                      self.get_logger()) if self.fast else None)
         # fast mode: each /wind message may complete a step, so the executor runs the callbacks (the lockstep
         # protocol); real time: the stepping thread takes the inputs (tether_sim_ros.inputs), raw /wind included
         group = None if self.fast else TakenByTheStepThread()
@@ -169,14 +95,16 @@ class AerostatNode(Node):
             self._joint_command: Subscription = self.create_subscription(
                 JointState, topic, self._guarded(f"taking {topic}", self._on_joint_command), OUTPUT_QOS,
                 callback_group=group)
-            self._joint_state = self.create_publisher(JointState, self.settings["winch_joint_state_topic"],
-                                                      OUTPUT_QOS, event_callbacks=quiet)
+            self._telemetry = TelemetryPublishers(self, self.settings["winch_joint_state_topic"], quiet)
         except InvalidTopicNameException as exc:
             raise StartupParameterError(f"winch_joint_command_topic / winch_joint_state_topic: {exc}") from None
         self._matched = MatchedEndpoints({
-            **self._outputs, "joint_state": self._joint_state,
-            "winch/command": self._winch_command, "joint_command": self._joint_command,
+            **self._telemetry.endpoints(), "winch/command": self._winch_command, "joint_command": self._joint_command,
         })
+        # the check passed in by name: the wind input calls this module's check_wind (a test wraps it here)
+        self._wind_input = WindInput(self.get_logger(), check_wind)
+        self._winch_input = WinchCommandInput(self.get_logger(), topic)
+        self._failures = FailureReport()
         # fast mode; real time: until the start. Created before the trim: a timer's first call comes one period
         # (sim.dt) after its creation, which the trim outlasts, so the first tick (and with it step 0 and the first
         # pose) comes at the executor's first spin instead of a period after the trim
@@ -185,12 +113,8 @@ class AerostatNode(Node):
         # a subscriber already up has matched by the time the first pose goes out (no callback runs before
         # __init__ returns and the executor spins)
         self._build(self.settings.params)
-        self._encoder = TelemetryEncoder()
         self.create_service(Trigger, "~/reset", self._on_reset)
         self._started = False
-        self._reported_failure = ""
-        self._announced, self._announced_at = 0.0, float("inf")
-        self._load_error = False
         self._lock = threading.RLock()  # the core, between the executor's callbacks and the real-time thread
         self._realtime = RealTimeLoop(lambda: self.pacer, self._lock, lambda: self._started and not self._stopped(),
                                       self._take_step, self._report_failure, self.context.ok,
@@ -198,12 +122,7 @@ class AerostatNode(Node):
         self._log_trim()
 
     def _log_trim(self) -> None:
-        trim = self.core.simulation.trim
-        self.get_logger().info(
-            f"{self.settings['mode']} mode, step {self.dt:g} s, trimmed at x = {self.core.x_hull:.1f} m, "
-            f"z = {trim.hull_state[1]:.1f} m, top tension {trim.tension_top:.0f} N; "
-            f"a gust at the anchor reaches the hull {self.core.x_hull / self.core.convection_speed:.1f} s later"
-        )
+        self.get_logger().info(f"{self.settings['mode']} mode, step {self.dt:g} s, {self.core.trim_summary()}")
 
     def _build(self, params: Any) -> None:
         try:
@@ -216,12 +135,8 @@ class AerostatNode(Node):
         self._set_rates()
 
     def _set_rates(self) -> None:
-        def every(rate: float) -> int:
-            return 1 if rate <= 0.0 else max(1, round(1.0 / (rate * self.dt)))
-
-        self.output_every = every(self.settings["output_rate"])
-        self.shape_every = every(self.settings["shape_rate"])
-        self.diagnostics_every = every(self.settings["diagnostics_rate"])
+        self._telemetry.schedule.set_rates(self.dt, self.settings["output_rate"], self.settings["shape_rate"],
+                                           self.settings["diagnostics_rate"])
 
     def _on_parameters(self, changes: dict[str, Any]) -> None:
         with self._lock:
@@ -254,7 +169,8 @@ class AerostatNode(Node):
     # -- the clock -----------------------------------------------------------------------------
     def _subscribers_ready(self) -> bool:
         wanted = self.settings["wait_for_subscribers"]
-        return all(p.get_subscription_count() >= wanted for p in [*self._outputs.values(), self._diagnostics])
+        publishers = [*self._telemetry.publishers.values(), self._diagnostics]
+        return all(p.get_subscription_count() >= wanted for p in publishers)
 
     def _on_tick(self) -> None:
         if not self._started:
@@ -264,13 +180,10 @@ class AerostatNode(Node):
             if self._subscribers_ready():
                 self._start()
             return
-        if self.fast:
+        if self._fast_clock is not None:  # fast mode
             self._pump()
-            if time.monotonic() - self._announced_at > REMIND_AFTER_S and not self._stopped():
-                hint = "is gust_node running with use_sim_time:=true?"
-                self.get_logger().warning(f"waiting for /wind stamped {self._announced:.3f} s ({hint})",
-                                          throttle_duration_sec=5.0)
-                self._announce(self._announced)  # the one message that can differ between two runs
+            if not self._stopped():
+                self._fast_clock.remind(self.origin_ns)  # the one message that can differ between two runs
 
     def _take_step(self) -> bool:
         self._phase = "stepping"
@@ -300,9 +213,8 @@ class AerostatNode(Node):
         self._realtime.start()  # real-time steps in their own thread, from now on
 
     def _announce(self, t: float) -> None:
-        assert self._clock_publisher is not None
-        self._announced, self._announced_at = t, time.monotonic()
-        self._clock_publisher.publish(fill(Clock(), clock_message(stamp_ns(t, self.origin_ns))[1]))
+        assert self._fast_clock is not None
+        self._fast_clock.announce(t, self.origin_ns)
 
     def _pump(self) -> None:
         if self._started and not self._stopped():
@@ -313,8 +225,7 @@ class AerostatNode(Node):
         return bool(self.core.failure) or self.done.done()
 
     def _finished(self) -> bool:
-        duration = self.settings["duration"]
-        if duration > 0.0 and self.core.time >= duration - 1e-9 and not self.done.done():
+        if duration_reached(self.core.time, self.settings["duration"]) and not self.done.done():
             self._publish_diagnostics(self.core.simulation.telemetry())
             self.get_logger().info(f"simulated {self.core.time:.2f} s: done")
             self.done.set_result(0)
@@ -322,7 +233,7 @@ class AerostatNode(Node):
 
     # -- outputs -------------------------------------------------------------------------------
     def _publish(self, telemetry: Telemetry, steps: int) -> bool:
-        """Publish the state of step ``steps`` (its outputs at their rates); False after a failure."""
+        """Publish the state of step ``steps`` (its outputs at their rates); False after a failure or the end."""
         if self._report_failure():
             return False
         self._phase = "publishing"
@@ -330,35 +241,18 @@ class AerostatNode(Node):
             check_telemetry(telemetry)  # later steps were checked by the core (Simulation.advance)
         if self.fast:
             self._matched.refresh()  # real time: at every wake-up (_drain_inputs)
-        matched = self._matched.matched
-        # only what someone hears (MatchedEndpoints); /winch/state is also the ros2_control joint state
-        wanted = [name for name in [*(_MAIN if steps % self.output_every == 0 else []),
-                                    *(["tether/shape"] if steps % self.shape_every == 0 else [])]
-                  if matched[name] or (name == "winch/state" and matched["joint_state"])]
-        # CDR bytes packed directly (tether_sim_ros.cdr): the same messages without building rclpy objects
-        encoded = self._encoder.encode(telemetry, stamp_ns(telemetry.time_s, self.origin_ns), wanted)
-        for name, data in encoded.items():
-            if matched[name]:
-                self._outputs[name].publish(data)
-        winch_state = encoded.get("winch/state")
-        if winch_state is not None and matched["joint_state"]:  # the ros2_control topic-based state
-            self._joint_state.publish(winch_state)
-        breaking_load = self.settings.params.tether.breaking_load
-        # the largest tension decides the load status (load_status); its text is only built when it is sent
-        over = overloaded(telemetry, breaking_load)
-        load = load_status(telemetry, breaking_load) if over else None
-        if load is not None and load.level >= ERROR:
+        self._telemetry.publish(telemetry, steps, stamp_ns(telemetry.time_s, self.origin_ns), self._matched.matched)
+        load, due = self._telemetry.schedule.diagnostics(steps, telemetry, self.settings.params.tether.breaking_load)
+        if load is not None:  # overloaded: an ERROR
             self.get_logger().error(load.message, throttle_duration_sec=1.0)
-        if steps % self.diagnostics_every == 0 or over or self._load_error:
+        if due:
             self._publish_diagnostics(telemetry, load)
-        self._load_error = over
         return not self._finished()
 
     def _report_failure(self) -> bool:
         """Log and publish a new failure of the core once; True while the simulation is failed."""
         failure = self.core.failure
-        if failure and failure != self._reported_failure:
-            self._reported_failure = failure
+        if self._failures.is_new(failure):
             self.get_logger().error(failure)
             self._publish_diagnostics(self.core.simulation.telemetry())
         return bool(failure)
@@ -367,8 +261,7 @@ class AerostatNode(Node):
         load = load or load_status(telemetry, self.settings.params.tether.breaking_load)
         pacing = None if self.fast else self.pacer.summary()
         statuses = self.core.statuses(NAME, self.settings["mode"], pacing, self.pacer.overruns)
-        message = diagnostics_message(stamp_ns(self.core.time, self.origin_ns), [load, *statuses])
-        self._diagnostics.publish(fill(DiagnosticArray(), message[1]))
+        publish_diagnostics(self._diagnostics, stamp_ns(self.core.time, self.origin_ns), [load, *statuses])
 
     # -- inputs --------------------------------------------------------------------------------
     def _drain_inputs(self) -> None:
@@ -388,62 +281,17 @@ class AerostatNode(Node):
     def _on_wind(self, message: bytes | Vector3Stamped) -> None:
         """A /wind sample: raw CDR bytes in real time (rclpy's message objects cost far more), fast mode a message."""
         with self._lock:
-            try:
-                stamp, frame_id, x, y, z = (vector3_stamped_fields(message) if isinstance(message, Vector3Stamped)
-                                            else wind_fields(message))
-            except ValueError as exc:
-                self._refuse_wind(float("nan"), str(exc))
-                return
-            t = (stamp - self.origin_ns) * 1e-9
-            try:
-                self.core.receive(t, *check_wind(frame_id, x, y, z, self.settings["max_wind_speed"]))
-            except (BadWindError, ValueError) as exc:
-                self._refuse_wind(t, str(exc))
+            self._wind_input.take(self.core, message, self.origin_ns, self.settings["max_wind_speed"])
             if self.fast:
                 self._pump()
 
-    def _refuse_wind(self, t: float, reason: str) -> None:
-        self.core.refuse(t, reason)
-        self.get_logger().warning(f"/wind refused, keeping the last good wind: {reason}", throttle_duration_sec=1.0)
-
     def _on_winch_command(self, data: bytes) -> None:
-        """/winch/command (std_msgs/Float64, raw CDR): a reel-speed command in m/s, + pays out."""
-        try:
-            value = float64_value(data)
-        except ValueError as exc:
-            self.get_logger().warning(f"/winch/command refused: {exc}", throttle_duration_sec=WARN_EVERY_S)
-            return
-        self._command_winch(value, "/winch/command")
+        with self._lock:
+            self._winch_input.take_float64(self.core, data)
 
     def _on_joint_command(self, msg: JointState) -> None:
-        """A ros2_control topic-based command (:func:`tether_sim.winch.joint_command_speed`); other joints ignored."""
-        topic = self.settings["winch_joint_command_topic"]
-        try:
-            speed = joint_command_speed(msg.name, msg.position, msg.velocity, msg.effort)
-        except ValueError as exc:
-            self.get_logger().warning(f"{topic}: {exc}", throttle_duration_sec=WARN_EVERY_S)
-            return
-        if speed is not None:
-            self._command_winch(speed, topic)
-
-    def _command_winch(self, value: float, source: str) -> None:
-        """Apply a reel-speed command (m/s) from ``source`` at the current step boundary (the caller holds the
-        step's thread: the stepping thread in real time, the executor in fast mode)."""
         with self._lock:
-            try:
-                result = self.core.command_winch(value, source)
-            except CommandSourceError as exc:
-                self.get_logger().warning(str(exc), throttle_duration_sec=WARN_EVERY_S)
-                return
-            except ValueError as exc:
-                self.get_logger().warning(f"{source} refused: {exc}", throttle_duration_sec=WARN_EVERY_S)
-                return
-            if result.clipped:
-                winch = self.core.simulation.winch
-                self.get_logger().warning(
-                    f"{source} {value:g} m/s clipped to {result.speed_mps:+g} m/s (allowed "
-                    f"[-{winch.params.max_speed:g}, {winch.params.max_speed:g}] m/s, winch.max_speed); "
-                    f"{winch.clipped_commands} commands clipped so far", throttle_duration_sec=WARN_EVERY_S)
+            self._winch_input.take_joint_state(self.core, msg)
 
     def _on_reset(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
         del request
@@ -460,26 +308,23 @@ class AerostatNode(Node):
         return response
 
     def _reset(self, response: Trigger.Response) -> Trigger.Response:
-        """Back to trim at t = 0; the changes that wait for a reset (ParameterSet.pending) rebuild the simulator."""
-        pending = self.settings.pending
+        """Back to trim at t = 0 (:func:`tether_sim.node_policy.plan_reset`: rebuilt for changes that wait)."""
+        plan = plan_reset(self.settings.pending, self.fast)
         try:
-            if pending:
+            if plan.rebuild:
                 self._build(self.settings.params)
                 self.settings.take_pending()
             else:
-                self.core.reset(restart_wind=self.fast)  # fast: the clock restarts at 0, the gust node with it
+                self.core.reset(restart_wind=plan.restart_wind)
                 self.pacer = RealTimePacer(self.dt, self.settings["max_catchup_steps"])
         except StartupError as exc:
             response.success, response.message = False, f"{exc}; still at the last good state"
             return response
-        self._reported_failure = ""
+        self._failures.clear()
         self._started = False
-        applied = ", ".join(f"{name} = {value!r}" for name, value in pending.items())
-        response.success = True
-        response.message = (f"back to trim at t = 0{f' with {applied}' if applied else ''} "
-                            f"(top tension {self.core.simulation.trim.tension_top:.0f} N)")
+        response.success, response.message = True, plan.message(self.core.simulation.trim.tension_top)
         self.get_logger().info(response.message)
-        if pending:
+        if plan.rebuild:
             self._log_trim()
         return response
 

@@ -639,6 +639,13 @@ class StreamedSimulation:
     def failure(self) -> str:
         return self.simulation.failure
 
+    def trim_summary(self) -> str:
+        """One line on the trim: the hull's place (m), the top tension (N) and a gust's travel time to the hull (s)."""
+        trim = self.simulation.trim
+        return (f"trimmed at x = {self.x_hull:.1f} m, z = {trim.hull_state[1]:.1f} m, top tension "
+                f"{trim.tension_top:.0f} N; a gust at the anchor reaches the hull "
+                f"{self.x_hull / self.convection_speed:.1f} s later")
+
     def fail(self, where: str, exc: BaseException) -> None:
         """A front end's fault ``exc`` while ``where`` (e.g. 'publishing'): a failure like a solver's, the state
         held as it is (the last step completed or none was begun), reported until :meth:`reset`."""

@@ -7,7 +7,9 @@ subscription out of the executor's wait set (it is an ordinary subscription on t
 counted as any), and :func:`available` takes what has arrived on it without blocking.
 
 :func:`available` is the one place that uses rclpy's internal ``subscription.handle.take_message``: the
-public API has no non-blocking take outside an executor. Raw subscriptions give CDR bytes, which
+public API has no non-blocking take outside an executor, and the executor is what is avoided (measured
+in docs/performance.md, "Where the node's time goes at 50 Hz": each wake-up of it about 1 ms with the
+simulator's entities, an empty 50 Hz timer alone 5 % of a core). Raw subscriptions give CDR bytes, which
 :func:`wind_fields` and :func:`float64_value` unpack (:mod:`tether_sim_ros.cdr`, rclpy's deserializer
 for anything that is not plain little-endian CDR).
 """
