@@ -78,6 +78,10 @@ class AerostatNode(Node):
         self.done = Future()
         self._phase = "starting"  # what the node is doing, for the reason of an unexpected exception
         quiet = PublisherEventCallbacks(use_default_callbacks=False)  # no QoS-event entities (TelemetryPublishers)
+        try:
+            self._telemetry = TelemetryPublishers(self, self.settings["winch_joint_state_topic"], quiet)
+        except InvalidTopicNameException as exc:
+            raise StartupParameterError(f"winch_joint_command_topic / winch_joint_state_topic: {exc}") from None
         self._diagnostics = self.create_publisher(DiagnosticArray, "diagnostics", OUTPUT_QOS, event_callbacks=quiet)
         self._fast_clock = (ClockAnnouncer(self.create_publisher(Clock, "clock", OUTPUT_QOS, event_callbacks=quiet),
                                       self.get_logger()) if self.fast else None)
@@ -95,7 +99,6 @@ class AerostatNode(Node):
             self._joint_command: Subscription = self.create_subscription(
                 JointState, topic, self._guarded(f"taking {topic}", self._on_joint_command), OUTPUT_QOS,
                 callback_group=group)
-            self._telemetry = TelemetryPublishers(self, self.settings["winch_joint_state_topic"], quiet)
         except InvalidTopicNameException as exc:
             raise StartupParameterError(f"winch_joint_command_topic / winch_joint_state_topic: {exc}") from None
         self._matched = MatchedEndpoints({
