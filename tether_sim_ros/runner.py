@@ -24,7 +24,10 @@ from rclpy.task import Future
 from .node_help import help_requested, help_text
 from .parameters import StartupParameterError
 
-__all__ = ["StartupError", "run_node"]
+__all__ = ["STOP_TIMEOUT_S", "StartupError", "run_node"]
+
+STOP_TIMEOUT_S = 10.0
+"""Longest wall time (s) a stopping node's ROS teardown may take before the process ends with its stacks printed."""
 
 
 class StartupError(Exception):
@@ -106,7 +109,12 @@ def run_node(
         if node is not None:
             close = getattr(node, "close", None)
             if close is not None:
-                close()
+                close()  # the node's own ending (the recorder closes its file) is never cut short
+        # a node asked to stop must stop: should the DDS teardown hang (seen: a node that did not exit for over a
+        # minute after SIGTERM, about one stop in twenty), print every thread's stack and end the process
+        faulthandler.dump_traceback_later(STOP_TIMEOUT_S, exit=True)
+        if node is not None:
             executor.shutdown(timeout_sec=1.0)
             node.destroy_node()
         rclpy.try_shutdown()
+        faulthandler.cancel_dump_traceback_later()
