@@ -803,7 +803,15 @@ def _warning_line(message: Warning | str, category: type[Warning], filename: str
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``tether-sim``; returns the exit status."""
+    shown = warnings.formatwarning
     warnings.formatwarning = _warning_line  # type: ignore[assignment]
+    try:
+        return _main(argv)
+    finally:  # a caller in the same process (a test, a notebook) keeps its own warning format
+        warnings.formatwarning = shown
+
+
+def _main(argv: Sequence[str] | None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
